@@ -1,0 +1,50 @@
+cmake_minimum_required(VERSION 3.25)
+project(cyclo VERSION 0.1.0 DESCRIPTION "Dynamics of cycloidal gearboxes" LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(CYCLO_WERROR "Treat compiler warnings as errors" ON)
+option(CYCLO_NATIVE "Tune for this CPU (-march=native): faster, results no longer portable" OFF)
+set(CYCLO_SANITIZE "" CACHE STRING "Sanitizers to build with, e.g. address,undefined")
+
+# MODEL.md §9: results are bit-identical on every x86-64 machine for the same flags, so no
+# fused multiply-add contraction, no fast-math, no CPU-specific code unless asked for.
+set(CYCLO_FP_FLAGS -ffp-contract=off -fno-fast-math)
+add_compile_options(-Wall -Wextra -Wpedantic ${CYCLO_FP_FLAGS})
+if(CYCLO_WERROR)
+  add_compile_options(-Werror)
+endif()
+if(CYCLO_NATIVE)
+  add_compile_options(-march=native)
+endif()
+if(CYCLO_SANITIZE)
+  add_compile_options(-fsanitize=${CYCLO_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=${CYCLO_SANITIZE})
+endif()
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(OpenMP REQUIRED)
+find_package(SQLite3 REQUIRED)
+find_package(fmt REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(GTest REQUIRED)
+find_package(benchmark REQUIRED)
+
+# The flags as the compiler sees them, for `cyclo --version` and job provenance.
+string(TOUPPER "${CMAKE_BUILD_TYPE}" _cfg)
+get_directory_property(_opts COMPILE_OPTIONS)
+list(JOIN _opts " " _opts)
+string(STRIP "${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${_cfg}} ${_opts}" CYCLO_CXX_FLAGS)
+set(CYCLO_COMPILER "${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}")
+set(CYCLO_YAML_CPP_VERSION "${yaml-cpp_VERSION}")
+
+enable_testing()
+add_subdirectory(engine)
+add_subdirectory(db)
+add_subdirectory(runner)
+add_subdirectory(tests)

@@ -1,0 +1,115 @@
+// The results database: one SQLite file per study run (or per shard), the product's main
+// output. Schema (PRAGMA user_version = kSchemaVersion):
+//
+//   studies(name PK, description, yaml_text, sets_json, case_text, definition_sha256,
+//           swept_json, created)
+//   jobs(id PK = job hash (64 hex), case_json, status, failure_reason, end_time,
+//        started, finished, wall_time, host, thread, series_sha256, provenance_id)
+//   provenance(id PK, version, commit, dirty, compiler, flags, build_type, eigen, sqlite,
+//              yaml_cpp, host, threads)
+//   study_jobs(study, idx, job; PK (study, idx))      -- a job may be in several studies
+//   parameters(job, key, value; PK (job, key))         -- the swept keys' values (REAL/TEXT)
+//   metrics(job, name, value; PK (job, name))           -- value NULL when undefined
+//   timeseries(job PK, every, columns_json, data BLOB)   -- optional, decimated rows
+//   view "v_<study>": one row per job of the study: idx, job, status, one column per swept
+//                     parameter (dots -> '_') and one per metric.
+//
+// Writes take BEGIN IMMEDIATE, one transaction per finished job; WAL mode and a busy
+// timeout let a reader (the sqlite3 shell) query while a study runs.
+#pragma once
+
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace cyclo {
+
+namespace sql {
+class Connection;
+}
+
+inline constexpr int kSchemaVersion = 1;
+
+enum class JobStatus { pending, done, diverged, failed };
+const char* status_name(JobStatus s);
+
+// What built and ran a job.
+struct Provenance {
+  std::string version, commit, compiler, flags, build_type, eigen, sqlite, yaml_cpp, host;
+  bool dirty = false;
+  int threads = 1;
+};
+
+struct StudyRecord {
+  std::string name;
+  std::string description;
+  std::string yaml_text;          // the study file as written
+  std::string sets_json;          // the --set overrides of the run, JSON array of "K=V"
+  std::string case_text;          // the text of its case file
+  std::string definition_sha256;  // over the three above
+  std::vector<std::string> swept;  // swept keys, in order
+};
+
+// One job of a study: its place, identity and swept values (JSON text per key).
+struct StudyJob {
+  long long index = 0;
+  std::string id;         // job hash, 64 hex digits
+  std::string case_json;  // fully resolved case (identity form)
+  std::vector<std::pair<std::string, std::string>> parameters;  // (key, JSON value)
+};
+
+struct JobResult {
+  std::string id;
+  JobStatus status = JobStatus::done;
+  std::string failure_reason;  // empty when done
+  std::optional<double> end_time;  // [s] simulated time reached
+  std::string started, finished;  // ISO 8601 UTC
+  double wall_time = 0.0;         // [s]
+  std::string host;
+  int thread = 0;
+  std::string series_sha256;
+  std::vector<std::pair<std::string, std::optional<double>>> metrics;
+  // Optional decimated time series.
+  int every = 0;
+  std::vector<std::string> columns;
+  std::vector<double> rows;  // row-major, columns.size() per row
+};
+
+// A stored job's state, for resume and repro.
+struct JobState {
+  JobStatus status = JobStatus::pending;
+  std::string commit;  // provenance commit of its result ("" when pending)
+};
+
+class ResultsDb {
+ public:
+  // Opens `path`, creating it (with the schema) when missing and `create`. Refuses, with a
+  // message saying what to do, a file that is not a SQLite database or has another
+  // user_version; never overwrites it. Throws sql::Error.
+  ResultsDb(const std::string& path, bool create);
+  ~ResultsDb();
+  ResultsDb(const ResultsDb&) = delete;
+
+  std::optional<StudyRecord> study(const std::string& name);
+  std::vector<std::string> study_names();
+  // Stores the study and links its jobs (inserting them as pending where new), replacing
+  // an existing study's links when `replace`, then (re)creates its view. One transaction.
+  void put_study(const StudyRecord& study, const std::vector<StudyJob>& jobs, bool replace);
+  // The states of the given job ids (missing ids are absent from the map).
+  std::map<std::string, JobState> job_states(const std::vector<std::string>& ids);
+  // Stores a finished job's result and provenance: one BEGIN IMMEDIATE transaction.
+  void store(const JobResult& result, const Provenance& provenance);
+
+  const std::string& path() const;
+  sql::Connection& connection();
+
+ private:
+  std::unique_ptr<sql::Connection> db_;
+};
+
+// The view name of a study: v_<name> (quote it in SQL when the name contains '-').
+std::string study_view_name(const std::string& study);
+
+}  // namespace cyclo

@@ -1,0 +1,313 @@
+#include "runner/case_file.h"
+
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fmt/format.h>
+#include <fstream>
+#include <sstream>
+
+#include "engine/sha256.h"
+#include "runner/errors.h"
+
+namespace cyclo {
+
+namespace {
+
+constexpr int kIdentityFormat = 1;  // bump when the meaning of a stored case changes
+
+Origin origin_of(const YAML::Node& node, const std::string& file) {
+  const YAML::Mark m = node.Mark();
+  if (m.line < 0) return {file};
+  return {file, m.line + 1, m.column + 1};
+}
+
+std::string describe(const YAML::Node& v) {
+  if (v.IsScalar()) return fmt::format("\"{}\"", v.Scalar());
+  if (v.IsSequence()) return "a list";
+  if (v.IsMap()) return "a map";
+  return "nothing";
+}
+
+size_t edit_distance(std::string_view a, std::string_view b) {
+  std::vector<size_t> row(b.size() + 1);
+  for (size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (size_t i = 1; i <= a.size(); ++i) {
+    size_t diag = row[0];
+    row[0] = i;
+    for (size_t j = 1; j <= b.size(); ++j) {
+      size_t up = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + (a[i - 1] != b[j - 1])});
+      diag = up;
+    }
+  }
+  return row[b.size()];
+}
+
+bool is_key_prefix(std::string_view prefix) {
+  for (const auto& k : case_keys())
+    if (k.size() > prefix.size() && k.starts_with(prefix) && k[prefix.size()] == '.') return true;
+  return false;
+}
+
+// Reads a number; yaml-cpp also takes .inf and .nan, which validate() then refuses.
+bool as_number(const YAML::Node& v, double& out) {
+  if (!v.IsScalar()) return false;
+  try {
+    out = v.as<double>();
+    return true;
+  } catch (const YAML::Exception&) {
+    return false;
+  }
+}
+
+// Converts `v` to the type of `member`; returns "" or what was expected.
+template <class T>
+std::string convert(const YAML::Node& v, T& member) {
+  double x = 0;
+  if constexpr (std::is_same_v<T, double>) {
+    if (!as_number(v, x)) return "a number";
+    member = x;
+  } else if constexpr (std::is_same_v<T, int>) {
+    if (!as_number(v, x) || x != std::floor(x) || std::fabs(x) > 2e9) return "an integer";
+    member = static_cast<int>(x);
+  } else if constexpr (std::is_same_v<T, std::optional<double>>) {
+    if (v.IsNull() || (v.IsScalar() && (v.Scalar() == "null" || v.Scalar() == "~"))) {
+      member.reset();
+    } else {
+      if (!as_number(v, x)) return "a number or null";
+      member = x;
+    }
+  } else if constexpr (std::is_same_v<T, std::array<double, 2>>) {
+    double a = 0, b = 0;
+    if (!v.IsSequence() || v.size() != 2 || !as_number(v[0], a) || !as_number(v[1], b))
+      return "a list of two numbers [begin, end]";
+    member = {a, b};
+  } else {  // an enumeration
+    auto names = enum_names(member);
+    const std::string s = v.IsScalar() ? v.Scalar() : "";
+    for (size_t i = 0; i < names.size(); ++i)
+      if (s == names[i]) {
+        member = static_cast<T>(i);
+        return "";
+      }
+    std::string list;
+    for (auto n : names) list += fmt::format("{}{}", list.empty() ? "" : " | ", n);
+    return "one of " + list;
+  }
+  return "";
+}
+
+// Shortest round-trip form, as JSON numbers.
+std::string number_json(double x) { return fmt::format("{}", x); }
+
+template <class T>
+std::string value_json(const T& v) {
+  if constexpr (std::is_same_v<T, double>) {
+    return number_json(v);
+  } else if constexpr (std::is_same_v<T, int>) {
+    return std::to_string(v);
+  } else if constexpr (std::is_same_v<T, std::optional<double>>) {
+    return v ? number_json(*v) : "null";
+  } else if constexpr (std::is_same_v<T, std::array<double, 2>>) {
+    return fmt::format("[{},{}]", number_json(v[0]), number_json(v[1]));
+  } else {
+    return fmt::format("\"{}\"", enum_name(v));
+  }
+}
+
+}  // namespace
+
+std::string Origin::prefix() const {
+  if (line > 0) return fmt::format("{}:{}:{}: ", where, line, column);
+  return where.empty() ? "" : where + ": ";
+}
+
+std::vector<std::string> case_keys() {
+  static const std::vector<std::string> keys = [] {
+    std::vector<std::string> k;
+    Case c;
+    for_each_key(c, [&](std::string_view key, auto&) { k.emplace_back(key); });
+    return k;
+  }();
+  return keys;
+}
+
+bool is_case_key(std::string_view key) {
+  const auto& keys = case_keys();
+  return std::find(keys.begin(), keys.end(), key) != keys.end();
+}
+
+std::string suggest_key(std::string_view key) {
+  std::string best;
+  size_t best_d = std::max<size_t>(3, key.size() / 4) + 1;
+  auto consider = [&](std::string_view candidate) {
+    size_t d = edit_distance(key, candidate);
+    if (d < best_d) best_d = d, best = candidate;
+  };
+  for (const auto& k : case_keys()) {
+    consider(k);
+    for (size_t dot = k.find('.'); dot != std::string::npos; dot = k.find('.', dot + 1))
+      consider(std::string_view(k).substr(0, dot));
+    // A key written under the wrong section ("solver.points") still finds its name.
+    std::string_view leaf = std::string_view(k).substr(k.rfind('.') + 1);
+    std::string_view key_leaf = key.substr(key.rfind('.') + 1);
+    if (leaf == key_leaf && best.empty()) best = k;
+  }
+  return best;
+}
+
+void CaseBuilder::problem(const Origin& at, std::string message) {
+  problems_.push_back(at.prefix() + message);
+}
+
+void CaseBuilder::set(std::string_view key, const YAML::Node& value, const Origin& origin) {
+  bool found = false;
+  for_each_key(case_, [&](std::string_view k, auto& member) {
+    if (k != key) return;
+    found = true;
+    std::string expected = convert(value, member);
+    if (!expected.empty())
+      problem(origin, fmt::format("{}: expected {}, got {}", key, expected, describe(value)));
+    else
+      origins_[std::string(key)] = origin;
+  });
+  if (found) return;
+  std::string hint = suggest_key(key);
+  problem(origin, fmt::format("unknown key {}{}", key,
+                              hint.empty() ? "" : fmt::format(" — did you mean {}?", hint)));
+}
+
+void CaseBuilder::apply_map(const YAML::Node& map, const std::string& file,
+                            std::string_view prefix) {
+  if (!map.IsMap()) {
+    problem(origin_of(map, file),
+            fmt::format("expected a map of case keys{}, got {}",
+                        prefix.empty() ? "" : fmt::format(" under {}", prefix), describe(map)));
+    return;
+  }
+  for (const auto& item : map) {
+    const std::string name = item.first.as<std::string>();
+    const std::string key = prefix.empty() ? name : fmt::format("{}.{}", prefix, name);
+    if (is_case_key(key))
+      set(key, item.second, origin_of(item.second, file));
+    else if (item.second.IsMap() && is_key_prefix(key))
+      apply_map(item.second, file, key);
+    else
+      set(key, item.second, origin_of(item.first, file));  // reports the unknown key
+  }
+}
+
+void CaseBuilder::set_argument(std::string_view assignment) {
+  const Origin origin{fmt::format("--set {}", assignment)};
+  const size_t eq = assignment.find('=');
+  if (eq == std::string_view::npos || eq == 0) {
+    problem(origin, "expected KEY=VALUE, e.g. --set profile.points=600");
+    return;
+  }
+  YAML::Node value;
+  try {
+    value = YAML::Load(std::string(assignment.substr(eq + 1)));
+  } catch (const YAML::Exception& e) {
+    problem(origin, fmt::format("the value is not valid YAML: {}", e.msg));
+    return;
+  }
+  set(assignment.substr(0, eq), value, origin);
+}
+
+const Case& CaseBuilder::check() {
+  if (problems_.empty()) {
+    for (const auto& p : validate(case_)) {
+      auto it = origins_.find(p.key);
+      // A broken bound that no source wrote (a default made invalid by another key) is
+      // reported at the first source, so the user knows which file to open.
+      Origin at = it != origins_.end() ? it->second : Origin{};
+      if (it == origins_.end() && !origins_.empty()) at = Origin{origins_.begin()->second.where};
+      problem(at, fmt::format("{}: {}", p.key, p.message));
+    }
+  }
+  if (!problems_.empty()) {
+    std::string all;
+    for (const auto& p : problems_) all += (all.empty() ? "" : "\n") + p;
+    throw InputError(all);
+  }
+  return case_;
+}
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(fmt::format("{}: cannot read the file", path));
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+namespace {
+YAML::Node parse_yaml(const std::string& text, const std::string& label) {
+  try {
+    return YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    throw InputError(fmt::format("{}:{}:{}: not valid YAML: {}", label, e.mark.line + 1,
+                                 e.mark.column + 1, e.msg));
+  }
+}
+}  // namespace
+
+Case parse_case(const std::string& text, const std::string& label) {
+  CaseBuilder b;
+  b.apply_map(parse_yaml(text, label), label);
+  return b.check();
+}
+
+Case load_case(const std::string& path, std::span<const std::string> sets) {
+  CaseBuilder b;
+  b.apply_map(parse_yaml(read_file(path), path), path);
+  for (const auto& s : sets) b.set_argument(s);
+  return b.check();
+}
+
+std::string case_json(const Case& c, bool identity) {
+  // Keys come grouped by section in for_each_key, so nesting is a matter of opening and
+  // closing objects where the dotted prefix changes.
+  std::string out = "{";
+  std::vector<std::string> open;  // current path of open objects
+  bool first = true;
+  for_each_key(c, [&](std::string_view key, const auto& member) {
+    if (identity && is_output_key(key)) return;
+    std::vector<std::string> parts;
+    for (size_t start = 0;;) {
+      size_t dot = key.find('.', start);
+      parts.emplace_back(key.substr(start, dot - start));
+      if (dot == std::string_view::npos) break;
+      start = dot + 1;
+    }
+    size_t common = 0;
+    while (common < open.size() && common + 1 < parts.size() && open[common] == parts[common])
+      ++common;
+    while (open.size() > common) out += "}", open.pop_back();
+    for (size_t i = common; i + 1 < parts.size(); ++i) {
+      out += fmt::format("{}\"{}\":{{", first ? "" : ",", parts[i]);
+      open.push_back(parts[i]);
+      first = true;
+    }
+    out += fmt::format("{}\"{}\":{}", first ? "" : ",", parts.back(), value_json(member));
+    first = false;
+  });
+  while (!open.empty()) out += "}", open.pop_back();
+  return out + "}";
+}
+
+std::string job_hash(const Case& c) {
+  return sha256_hex(fmt::format("cyclo-case-v{}\n{}", kIdentityFormat, case_json(c, true)));
+}
+
+std::string key_json(const Case& c, std::string_view key) {
+  std::string out;
+  for_each_key(c, [&](std::string_view k, const auto& member) {
+    if (k == key) out = value_json(member);
+  });
+  return out;
+}
+
+}  // namespace cyclo

@@ -1,0 +1,76 @@
+// Case files: YAML -> cyclo::Case, with every value traced to where it was written
+// (file:line:column, or the --set argument), so that a wrong key, type or value is refused
+// with a message that names its place, the key and what was expected.
+#pragma once
+
+#include <map>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "engine/case.h"
+
+namespace YAML {
+class Node;
+}
+
+namespace cyclo {
+
+// Where a value was written: a file and position (1-based), or a label such as "--set x=1".
+struct Origin {
+  std::string where;
+  int line = 0;  // 0: no position
+  int column = 0;
+  std::string prefix() const;  // "file:line:col: " or "label: "
+};
+
+// A case being assembled from several sources; problems are collected, then reported
+// together by check().
+class CaseBuilder {
+ public:
+  explicit CaseBuilder(Case base = {}) : case_(base) {}
+
+  // Applies a YAML map of (nested or dotted) case keys read from `file`.
+  void apply_map(const YAML::Node& map, const std::string& file, std::string_view prefix = "");
+  // Sets one key from a YAML scalar/sequence; `origin` is where it was written.
+  void set(std::string_view key, const YAML::Node& value, const Origin& origin);
+  // Applies "KEY=VALUE" (VALUE parsed as YAML), as given to --set.
+  void set_argument(std::string_view assignment);
+
+  // Validates; throws InputError listing every problem found so far.
+  const Case& check();
+  const Case& value() const { return case_; }
+  const std::map<std::string, Origin, std::less<>>& origins() const { return origins_; }
+
+  // Records a problem without a key of the case (e.g. a study's own keys).
+  void problem(const Origin& at, std::string message);
+
+ private:
+  Case case_;
+  std::map<std::string, Origin, std::less<>> origins_;
+  std::vector<std::string> problems_;
+};
+
+// Loads a case file and applies --set arguments; throws InputError on any problem.
+Case load_case(const std::string& path, std::span<const std::string> sets = {});
+// Parses a case from YAML (or JSON) text; `label` names it in messages.
+Case parse_case(const std::string& text, const std::string& label);
+// Reads a whole file; InputError naming it when it cannot be read.
+std::string read_file(const std::string& path);
+
+// Every case key, in the order of for_each_key.
+std::vector<std::string> case_keys();
+bool is_case_key(std::string_view key);
+// The closest known key to a misspelt one, or "" when none is close.
+std::string suggest_key(std::string_view key);
+
+// The fully resolved case as JSON with nested objects in key order and floats in
+// shortest round-trip form; output.* left out when `identity` (MODEL.md §9).
+std::string case_json(const Case& c, bool identity = true);
+// Job identity: SHA-256 (hex) of the identity JSON with a format version.
+std::string job_hash(const Case& c);
+// The value of one key as JSON text ("0.0028", "\"fd\"", "null", "[0.25,0.5]").
+std::string key_json(const Case& c, std::string_view key);
+
+}  // namespace cyclo

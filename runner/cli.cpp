@@ -1,0 +1,104 @@
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include <CLI/CLI.hpp>
+#include <cstdlib>
+#include <iostream>
+
+#include "runner/build_info.h"
+#include "runner/commands.h"
+#include "runner/errors.h"
+
+namespace cyclo {
+
+namespace {
+
+struct Command {
+  const char* name;
+  const char* help;
+  CommandSetup setup;
+};
+
+constexpr Command kCommands[] = {
+    {"profile", "Build the discretized wheel profile of a case and write it as CSV",
+     setup_profile},
+    {"simulate", "Run one simulation of a case: time series CSV and metrics JSON",
+     setup_simulate},
+    {"run", "Run a parameter study (a YAML sweep) on threads into a SQLite database",
+     setup_run},
+    {"expand", "List the jobs a study expands to, without running anything", setup_expand},
+    {"status", "Show how far the studies in a database have got", setup_status},
+    {"repro", "Re-run stored jobs and report any metric that changed", setup_repro},
+    {"merge", "Merge result databases (shards of a study, or several studies)", setup_merge},
+    {"export", "Write a study's results (or a stored time series) as CSV or JSON",
+     setup_export},
+    {"slurm", "Write (and optionally submit) a Slurm job-array script for a study",
+     setup_slurm},
+};
+
+void setup_logging(const std::string& level_name) {
+  auto logger = spdlog::stderr_color_mt("cyclo");
+  logger->set_pattern("%^%l%$: %v");
+  spdlog::set_default_logger(logger);
+  std::string name = level_name;
+  if (name.empty()) {
+    const char* env = std::getenv("CYCLO_LOG");
+    name = env ? env : "info";
+  }
+  auto level = spdlog::level::from_str(name);
+  if (level == spdlog::level::off && name != "off")
+    throw InputError("unknown log level '" + name +
+                     "' (expected trace, debug, info, warn, error or off)");
+  spdlog::set_level(level);
+}
+
+}  // namespace
+
+int run_cli(int argc, char** argv) {
+  CLI::App app{
+      "cyclo: dynamics of cycloidal gearboxes.\n"
+      "Simulates the multibody model of a cycloidal gearbox (Hertz-type contact on a\n"
+      "discretized wheel profile) and runs parameter studies of it into SQLite.\n"
+      "Start with: cyclo run studies/demo.yaml",
+      "cyclo"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", version_text(), "Print the version, commit, compiler and flags");
+  std::string log_level;
+  app.add_option("--log-level", log_level,
+                 "Diagnostics on stderr: trace, debug, info, warn, error, off (env CYCLO_LOG)");
+  app.footer("Run 'cyclo COMMAND --help' for the options of a command.");
+
+  Action action;
+  for (const auto& c : kCommands) {
+    CLI::App* sub = app.add_subcommand(c.name, c.help);
+    sub->fallthrough();  // --log-level may follow the command name
+    c.setup(*sub, action);
+  }
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "cyclo: " << e.what() << "\n\n";
+    // The usage of the command that was being parsed, or of cyclo itself.
+    const CLI::App* failing = &app;
+    for (const auto* sub : app.get_subcommands()) failing = sub;
+    std::cerr << failing->help("", CLI::AppFormatMode::Normal);
+    return kExitBadInput;
+  }
+
+  try {
+    setup_logging(log_level);
+    return action ? action() : kExitBadInput;
+  } catch (const InputError& e) {
+    std::cerr << "cyclo: error: " << e.what() << "\n";
+    return kExitBadInput;
+  }
+}
+
+}  // namespace cyclo

@@ -1,0 +1,8 @@
+// cyclo export: being written (results database issue).
+#include "runner/commands.h"
+
+namespace cyclo {
+
+void setup_export(CLI::App& sub, Action& action) { setup_pending(sub, action); }
+
+}  // namespace cyclo

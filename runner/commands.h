@@ -1,0 +1,32 @@
+// The subcommands of `cyclo`, one small function each (as ninja's table of tools).
+#pragma once
+
+#include <functional>
+
+namespace CLI {
+class App;
+}
+
+namespace cyclo {
+
+// A command registers its options on `sub` and sets `action`, which runs after parsing
+// and returns the exit code.
+using Action = std::function<int()>;
+using CommandSetup = void (*)(CLI::App& sub, Action& action);
+
+void setup_profile(CLI::App& sub, Action& action);
+void setup_simulate(CLI::App& sub, Action& action);
+void setup_run(CLI::App& sub, Action& action);
+void setup_expand(CLI::App& sub, Action& action);
+void setup_status(CLI::App& sub, Action& action);
+void setup_repro(CLI::App& sub, Action& action);
+void setup_merge(CLI::App& sub, Action& action);
+void setup_export(CLI::App& sub, Action& action);
+void setup_slurm(CLI::App& sub, Action& action);
+
+// For a command whose issue has not landed: says so, exit 2.
+void setup_pending(CLI::App& sub, Action& action);
+
+int run_cli(int argc, char** argv);
+
+}  // namespace cyclo

@@ -1,0 +1,3 @@
+#include "runner/commands.h"
+
+int main(int argc, char** argv) { return cyclo::run_cli(argc, argv); }

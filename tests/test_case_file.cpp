@@ -1,0 +1,186 @@
+// Case files: every key is read, traced and validated; bad input is refused with its place.
+#include <gtest/gtest.h>
+#include <yaml-cpp/yaml.h>
+
+#include <string>
+
+#include "runner/case_file.h"
+#include "runner/errors.h"
+
+using namespace cyclo;
+
+namespace {
+
+const std::string kPaper = std::string(CYCLO_SOURCE_DIR) + "/studies/cases/paper.yaml";
+const std::string kParametric =
+    std::string(CYCLO_SOURCE_DIR) + "/studies/cases/paper_parametric.yaml";
+
+// The message of the InputError that parsing `yaml` throws ("" if none).
+std::string error_of(const std::string& yaml, std::vector<std::string> sets = {}) {
+  try {
+    CaseBuilder b;
+    b.apply_map(YAML::Load(yaml), "case.yaml");
+    for (const auto& s : sets) b.set_argument(s);
+    b.check();
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+}  // namespace
+
+TEST(CaseDefaults, AreValid) { EXPECT_TRUE(validate(Case{}).empty()); }
+
+TEST(CaseFile, PaperFileIsTheDefaults) {
+  const Case c = load_case(kPaper);
+  EXPECT_EQ(case_json(c, false), case_json(Case{}, false));
+}
+
+TEST(CaseFile, ParametricFileDiffersInItsThreeKeys) {
+  const Case c = load_case(kParametric);
+  EXPECT_EQ(c.profile.discretization, Discretization::parametric);
+  EXPECT_EQ(c.profile.curvature, CurvatureMethod::circle3);
+  EXPECT_EQ(c.contact.damping, 200.0);
+  Case expect;
+  expect.profile.discretization = Discretization::parametric;
+  expect.profile.curvature = CurvatureMethod::circle3;
+  expect.contact.damping = 200.0;
+  EXPECT_EQ(case_json(c), case_json(expect));
+}
+
+TEST(CaseFile, EveryKeyIsWrittenInThePaperFile) {
+  // The case files document every key: a key added to case.h must be added there too.
+  const YAML::Node root = YAML::LoadFile(kPaper);
+  for (const auto& key : case_keys()) {
+    YAML::Node n = root;
+    size_t start = 0;
+    bool found = true;
+    for (;;) {
+      size_t dot = key.find('.', start);
+      std::string part = key.substr(start, dot - start);
+      if (!n.IsMap() || !n[part]) {
+        found = false;
+        break;
+      }
+      n = n[part];
+      if (dot == std::string::npos) break;
+      start = dot + 1;
+    }
+    EXPECT_TRUE(found) << key;
+  }
+}
+
+TEST(CaseFile, SetOverridesWithYamlTypedValues) {
+  const std::string sets[] = {"profile.points=600", "stiffness.k_max=1e9",
+                              "profile.curvature=analytic", "metrics.window=[0.1, 0.2]"};
+  const Case c = load_case(kPaper, sets);
+  EXPECT_EQ(c.profile.points, 600);
+  EXPECT_EQ(c.stiffness.k_max, 1e9);
+  EXPECT_EQ(c.profile.curvature, CurvatureMethod::analytic);
+  EXPECT_EQ(c.metrics.window[0], 0.1);
+  EXPECT_EQ(c.metrics.window[1], 0.2);
+}
+
+TEST(CaseFile, DottedKeysWorkInsideFiles) {
+  EXPECT_EQ(error_of("profile.points: 600\nsolver: {t_end: 0.1}\nmetrics.window: [0, 0.1]"), "");
+}
+
+TEST(CaseErrors, UnknownKeySuggestsTheNearestWithItsPlace) {
+  const std::string e = error_of("profile:\n  point: 600\n");
+  EXPECT_NE(e.find("case.yaml:2:3: unknown key profile.point — did you mean profile.points?"),
+            std::string::npos)
+      << e;
+}
+
+TEST(CaseErrors, UnknownSectionSuggestsTheSection) {
+  const std::string e = error_of("profil:\n  points: 600\n");
+  EXPECT_NE(e.find("case.yaml:1:1: unknown key profil — did you mean profile?"), std::string::npos)
+      << e;
+}
+
+TEST(CaseErrors, WrongTypesNameWhatWasExpected) {
+  EXPECT_NE(error_of("profile: {points: many}").find("profile.points: expected an integer, got "
+                                                     "\"many\""),
+            std::string::npos);
+  EXPECT_NE(error_of("profile: {points: 10.5}").find("expected an integer"), std::string::npos);
+  EXPECT_NE(error_of("contact: {law: hertzian}")
+                .find("contact.law: expected one of impact | hunt_crossley | "
+                      "lankarani_nikravesh | flores | kelvin_voigt"),
+            std::string::npos);
+  EXPECT_NE(error_of("metrics: {window: 0.3}").find("a list of two numbers"), std::string::npos);
+  EXPECT_NE(error_of("gearbox: 3").find("expected a map of case keys under gearbox"),
+            std::string::npos);
+}
+
+TEST(CaseErrors, OutOfRangeValuesAreRefusedAtTheirLine) {
+  struct Bad {
+    const char* yaml;
+    const char* expect;
+  } cases[] = {
+      {"profile:\n  points: -5\n", "case.yaml:2:11: profile.points: must be at least 3 (got -5)"},
+      {"profile:\n  points: 2\n", "profile.points: must be at least 3"},
+      {"profile:\n  fd_step: 0\n", "case.yaml:2:12: profile.fd_step: must be greater than 0"},
+      {"gearbox:\n  short_width: 1.0\n", "gearbox.short_width: must be less than 1"},
+      {"gearbox:\n  short_width: 0\n", "gearbox.short_width: must be greater than 0"},
+      {"gearbox:\n  backlash: {equidistant: -1e-4}\n",
+       "gearbox.backlash.equidistant: must be at least 0"},
+      {"gearbox:\n  sleeve_radius: 0.0132\n", "undercuts the profile"},
+      {"gearbox:\n  backlash: {equidistant: 0.008}\n", "gearbox.backlash.equidistant: sleeve"},
+      {"contact:\n  damping: .nan\n", "contact.damping: must be a finite number"},
+      {"stiffness:\n  k_max: .inf\n", "stiffness.k_max: must be a finite number"},
+      {"solver:\n  dt: 0\n", "solver.dt: must be greater than 0"},
+      {"solver:\n  dt: -1e-5\n", "solver.dt: must be greater than 0"},
+      {"solver:\n  t_end: 1e-6\n", "solver.t_end: must be at least 1e-05"},
+      {"metrics:\n  window: [0.4, 0.7]\n", "metrics.window: must be [begin, end]"},
+      {"bodies:\n  wheel: {mass: -1}\n", "bodies.wheel.mass: must be greater than 0"},
+  };
+  for (const auto& bad : cases) {
+    const std::string e = error_of(bad.yaml);
+    EXPECT_NE(e.find(bad.expect), std::string::npos) << bad.yaml << " gave: " << e;
+  }
+}
+
+TEST(CaseErrors, SetArgumentsAreNamedInMessages) {
+  EXPECT_NE(error_of("{}", {"profile.points=-1"})
+                .find("--set profile.points=-1: profile.points: must be at least 3"),
+            std::string::npos);
+  EXPECT_NE(error_of("{}", {"profile.pionts=5"}).find("did you mean profile.points?"),
+            std::string::npos);
+  EXPECT_NE(error_of("{}", {"profile.points"}).find("expected KEY=VALUE"), std::string::npos);
+}
+
+TEST(CaseErrors, MissingFileAndBadYamlAreInputErrors) {
+  EXPECT_THROW(load_case("/nonexistent/case.yaml"), InputError);
+  EXPECT_THROW(parse_case("profile: [1, 2", "bad.yaml"), InputError);
+}
+
+TEST(CaseIdentity, TypedValuesHashAlike) {
+  // damping 300 and 300.0 are one case: values are converted to the key's type first.
+  const Case a = parse_case("contact: {damping: 300}", "a");
+  const Case b = parse_case("contact: {damping: 300.0}", "b");
+  EXPECT_EQ(job_hash(a), job_hash(b));
+  EXPECT_EQ(job_hash(a), job_hash(Case{}));
+  EXPECT_EQ(job_hash(a).size(), 64u);
+}
+
+TEST(CaseIdentity, OutputSettingsAreNotPartOfIt) {
+  Case a, b;
+  b.output.every = 1000;
+  EXPECT_EQ(job_hash(a), job_hash(b));
+  b.contact.damping = 300.00000000000006;  // one ulp changes the job
+  EXPECT_NE(job_hash(a), job_hash(b));
+}
+
+TEST(CaseIdentity, JsonRoundTripsEveryValue) {
+  Case c;
+  c.contact.damping = 0.1 + 0.2;  // needs all 17 digits
+  c.stiffness.k_min = 12345.678;
+  c.solver.integrator = Integrator::dopri5;
+  const Case back = parse_case(case_json(c, false), "json");
+  EXPECT_EQ(case_json(back, false), case_json(c, false));
+  EXPECT_EQ(back.contact.damping, 0.1 + 0.2);
+  EXPECT_EQ(key_json(c, "stiffness.k_max"), "null");
+  EXPECT_EQ(key_json(c, "solver.integrator"), "\"dopri5\"");
+  EXPECT_EQ(key_json(c, "metrics.window"), "[0.25,0.5]");
+}
