@@ -4,8 +4,10 @@
 
 namespace cyclo::sql {
 
-Connection::Connection(const std::string& path, bool create) : path_(path) {
-  const int flags = SQLITE_OPEN_READWRITE | (create ? SQLITE_OPEN_CREATE : 0);
+Connection::Connection(const std::string& path, Open mode) : path_(path) {
+  const int flags = mode == Open::read_only ? SQLITE_OPEN_READONLY
+                    : mode == Open::create  ? SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE
+                                            : SQLITE_OPEN_READWRITE;
   if (sqlite3_open_v2(path.c_str(), &db_, flags, nullptr) != SQLITE_OK) {
     std::string msg = db_ ? sqlite3_errmsg(db_) : "out of memory";
     sqlite3_close(db_);
@@ -13,6 +15,7 @@ Connection::Connection(const std::string& path, bool create) : path_(path) {
     throw Error(fmt::format("{}: cannot open the database: {}", path, msg));
   }
   sqlite3_extended_result_codes(db_, 1);
+  sqlite3_busy_timeout(db_, kBusyTimeoutMs);
 }
 
 Connection::~Connection() { sqlite3_close(db_); }
@@ -57,8 +60,20 @@ Statement& Statement::bind(int i, long long v) {
 Statement& Statement::bind(int i, std::optional<double> v) {
   return v ? bind(i, *v) : bind_null(i);
 }
+Statement& Statement::bind(int i, std::span<const double> blob) {
+  if (sqlite3_bind_blob64(s_, i, blob.data(), blob.size_bytes(), SQLITE_TRANSIENT) != SQLITE_OK)
+    c_.fail("bind");
+  return *this;
+}
 Statement& Statement::bind_null(int i) {
   if (sqlite3_bind_null(s_, i) != SQLITE_OK) c_.fail("bind");
+  return *this;
+}
+Statement& Statement::bind_text_or_null(int i, std::string_view v) {
+  return v.empty() ? bind_null(i) : bind(i, v);
+}
+Statement& Statement::bind_column(int i, const Statement& from, int col) {
+  if (sqlite3_bind_value(s_, i, sqlite3_column_value(from.s_, col)) != SQLITE_OK) c_.fail("bind");
   return *this;
 }
 
@@ -66,7 +81,10 @@ bool Statement::step() {
   const int rc = sqlite3_step(s_);
   if (rc == SQLITE_ROW) return true;
   if (rc == SQLITE_DONE) return false;
-  c_.fail("query failed");
+  const std::string what =
+      fmt::format("'{}' failed", std::string_view(sqlite3_sql(s_)).substr(0, 60));
+  sqlite3_reset(s_);  // ready for the next use; the error message stays
+  c_.fail(what);
 }
 
 void Statement::reset() {
@@ -86,6 +104,24 @@ std::optional<double> Statement::optional_real(int col) const {
   return real(col);
 }
 
+std::string_view Statement::blob(int col) const {
+  const void* p = sqlite3_column_blob(s_, col);
+  return {static_cast<const char*>(p), static_cast<size_t>(sqlite3_column_bytes(s_, col))};
+}
+
+Transaction::Transaction(Connection& c, Kind kind) : c_(c) {
+  c_.exec(kind == write ? "BEGIN IMMEDIATE" : "BEGIN");
+}
+
+Transaction::~Transaction() {
+  if (open_) sqlite3_exec(c_.handle(), "ROLLBACK", nullptr, nullptr, nullptr);
+}
+
+void Transaction::commit() {
+  c_.exec("COMMIT");
+  open_ = false;
+}
+
 std::string quote_identifier(std::string_view name) {
   std::string out = "\"";
   for (char ch : name) {
@@ -93,6 +129,15 @@ std::string quote_identifier(std::string_view name) {
     if (ch == '"') out += '"';
   }
   return out + "\"";
+}
+
+std::string quote_literal(std::string_view text) {
+  std::string out = "'";
+  for (char ch : text) {
+    out += ch;
+    if (ch == '\'') out += '\'';
+  }
+  return out + "'";
 }
 
 }  // namespace cyclo::sql

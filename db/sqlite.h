@@ -1,10 +1,11 @@
-// A thin RAII layer over the SQLite C API: a connection and prepared statements, with
-// every failure turned into an exception that names the database file.
+// A thin RAII layer over the SQLite C API: a connection, prepared statements and
+// transactions, with every failure turned into an exception that names the database file.
 #pragma once
 
 #include <sqlite3.h>
 
 #include <optional>
+#include <span>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -15,18 +16,25 @@ struct Error : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+enum class Open { read_only, read_write, create };
+
 class Statement;
 
 class Connection {
  public:
-  // Opens (creating when `create`) the database file at `path`.
-  Connection(const std::string& path, bool create);
+  // Opens the database file at `path` (creating it with Open::create); waits up to
+  // kBusyTimeoutMs for another process's lock before giving up.
+  Connection(const std::string& path, Open mode);
   ~Connection();
   Connection(const Connection&) = delete;
   Connection& operator=(const Connection&) = delete;
 
+  static constexpr int kBusyTimeoutMs = 60000;
+
   void exec(std::string_view sql);
   Statement prepare(std::string_view sql);
+  // Rows changed by the last INSERT, UPDATE or DELETE.
+  long long changes() { return sqlite3_changes64(db_); }
   sqlite3* handle() { return db_; }
   const std::string& path() const { return path_; }
   [[noreturn]] void fail(std::string_view what);
@@ -48,7 +56,11 @@ class Statement {
   Statement& bind(int i, long long v);
   Statement& bind(int i, int v) { return bind(i, static_cast<long long>(v)); }
   Statement& bind(int i, std::optional<double> v);
+  Statement& bind(int i, std::span<const double> blob);  // as a BLOB of native doubles
   Statement& bind_null(int i);
+  Statement& bind_text_or_null(int i, std::string_view v);  // "" binds NULL
+  // Binds column `col` of the current row of `from`, whatever its type (to copy rows).
+  Statement& bind_column(int i, const Statement& from, int col);
   // Steps once; true while a row is available.
   bool step();
   void reset();
@@ -59,11 +71,13 @@ class Statement {
     reset();
   }
 
-  bool is_null(int col) const { return sqlite3_column_type(s_, col) == SQLITE_NULL; }
+  int type(int col) const { return sqlite3_column_type(s_, col); }  // SQLITE_INTEGER...
+  bool is_null(int col) const { return type(col) == SQLITE_NULL; }
   std::string text(int col) const;
   double real(int col) const { return sqlite3_column_double(s_, col); }
   long long integer(int col) const { return sqlite3_column_int64(s_, col); }
   std::optional<double> optional_real(int col) const;
+  std::string_view blob(int col) const;
   int columns() const { return sqlite3_column_count(s_); }
   std::string column_name(int col) const { return sqlite3_column_name(s_, col); }
 
@@ -72,8 +86,25 @@ class Statement {
   sqlite3_stmt* s_ = nullptr;
 };
 
+// A transaction that rolls back unless committed. `write` takes the write lock at once
+// (BEGIN IMMEDIATE), so waiting for another writer happens here and never mid-way.
+class Transaction {
+ public:
+  enum Kind { read, write };
+  explicit Transaction(Connection& c, Kind kind = write);
+  ~Transaction();
+  Transaction(const Transaction&) = delete;
+  void commit();
+
+ private:
+  Connection& c_;
+  bool open_ = true;
+};
+
 // Quotes an identifier for SQL ("x" -> "\"x\""), doubling inner quotes: a name from user
 // input can never change the statement it is put in.
 std::string quote_identifier(std::string_view name);
+// Quotes a string literal ("it's" -> "'it''s'"), for SQL that takes no parameters (views).
+std::string quote_literal(std::string_view text);
 
 }  // namespace cyclo::sql

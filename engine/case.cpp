@@ -82,7 +82,15 @@ std::vector<CaseProblem> validate(const Case& c) {
   const double pitch = g.eccentricity * g.sleeves / g.short_width;
   check.lt("gearbox.backlash.offset", g.backlash.offset, pitch - g.eccentricity * g.sleeves);
   if (problems.empty()) {
-    const double limit = undercut_limit(g);
+    // Sweeps validate many cases with one gearbox: remember the last limit computed.
+    thread_local GearboxOptions last{};
+    thread_local double last_limit = undercut_limit(last);
+    if (g.eccentricity != last.eccentricity || g.sleeves != last.sleeves ||
+        g.short_width != last.short_width || g.backlash.offset != last.backlash.offset) {
+      last = g;
+      last_limit = undercut_limit(g);
+    }
+    const double limit = last_limit;
     if (!(g.sleeve_radius + g.backlash.equidistant < limit))
       check.fail(g.backlash.equidistant > 0 ? "gearbox.backlash.equidistant" : "gearbox.sleeve_radius",
                  fmt::format("sleeve radius q + dq = {} m undercuts the profile: it must stay "
@@ -103,15 +111,15 @@ std::vector<CaseProblem> validate(const Case& c) {
   check.gt("profile.fd_step", p.fd_step, 0);
   check.le("profile.fd_step", p.fd_step, 3.14159);
 
-  auto body = [&](std::string_view name, const BodyOptions& b) {
-    check.gt(fmt::format("bodies.{}.mass", name), b.mass, 0);
-    check.gt(fmt::format("bodies.{}.inertia", name), b.inertia, 0);
+  auto body = [&](std::string_view mass_key, std::string_view inertia_key, const BodyOptions& b) {
+    check.gt(mass_key, b.mass, 0);
+    check.gt(inertia_key, b.inertia, 0);
   };
-  body("input_shaft", c.bodies.input_shaft);
-  body("output_shaft", c.bodies.output_shaft);
-  body("wheel", c.bodies.wheel);
-  body("sleeve_ext", c.bodies.sleeve_ext);
-  body("sleeve_int", c.bodies.sleeve_int);
+  body("bodies.input_shaft.mass", "bodies.input_shaft.inertia", c.bodies.input_shaft);
+  body("bodies.output_shaft.mass", "bodies.output_shaft.inertia", c.bodies.output_shaft);
+  body("bodies.wheel.mass", "bodies.wheel.inertia", c.bodies.wheel);
+  body("bodies.sleeve_ext.mass", "bodies.sleeve_ext.inertia", c.bodies.sleeve_ext);
+  body("bodies.sleeve_int.mass", "bodies.sleeve_int.inertia", c.bodies.sleeve_int);
 
   const auto& k = c.contact;
   check.gt("contact.exponent", k.exponent, 0);

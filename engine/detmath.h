@@ -19,6 +19,10 @@ double exp(double x);
 double log(double x);
 // x^y for x >= 0; exact special cases (y = 0, 1, 0.5, 1.5, 2, integers) go through basic
 // operations and sqrt; otherwise exp(y log x).
+// The fast paths, exactly: y = 0 -> 1, 1 -> x, 0.5 -> sqrt(x), 1.5 -> x*sqrt(x), 2 -> x*x,
+// 2.5 -> x*x*sqrt(x), 3 -> x*x*x, 4 -> (x*x)*(x*x), -1 -> 1/x, -2 -> 1/(x*x). Other
+// integers (|y| < 2^31) by binary powering in double-double, rounded once (exact whenever
+// x^y is a double, e.g. 10^5); any other y by exp(y log x) in double-double (~0.5 ulp).
 double pow(double x, double y);
 
 inline constexpr double pi = 3.141592653589793238462643383279502884;

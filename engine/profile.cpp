@@ -16,8 +16,12 @@ WheelGeometry wheel_geometry(const GearboxOptions& g) {
   const int z_k = g.sleeves;
   const double e_z_k = g.eccentricity * z_k;
   const double pitch = e_z_k / g.short_width - g.backlash.offset;  // R_p - dRp
-  return {g.eccentricity, z_k, z_k - 1, pitch, e_z_k / pitch,
-          g.sleeve_radius + g.backlash.equidistant};
+  return {.e = g.eccentricity,
+          .z_k = z_k,
+          .z_s = z_k - 1,
+          .pitch = pitch,
+          .m = e_z_k / pitch,
+          .offset = g.sleeve_radius + g.backlash.equidistant};
 }
 
 namespace {
@@ -52,7 +56,9 @@ Point eq1_point(const WheelGeometry& w, const Eq1Angles& a) {
           w.pitch * a.st + w.e * a.sk - w.offset * a.sp};
 }
 
-Point eq1_point(const WheelGeometry& w, double t) { return eq1_point(w, eq1_angles(w, t)); }
+Point eq1_point(const WheelGeometry& w, double t) {
+  return eq1_point(w, eq1_angles(w, t));
+}
 
 struct Derivatives {
   double dx, dy, ddx, ddy;
@@ -82,8 +88,12 @@ Derivatives fd_derivatives(const WheelGeometry& w, double t, double h, Precision
                                         : central_differences<double>(w, t, h);
 }
 
-double speed(double dx, double dy) { return std::sqrt(dx * dx + dy * dy); }
-double speed(const CurvePoint& c) { return speed(c.dx, c.dy); }
+double speed(double dx, double dy) {
+  return std::sqrt(dx * dx + dy * dy);
+}
+double speed(const CurvePoint& c) {
+  return speed(c.dx, c.dy);
+}
 // |kappa| |W'|: the integrand of the total absolute curvature over t.
 double turning_rate(const CurvePoint& c) {
   return std::abs(c.dx * c.ddy - c.dy * c.ddx) / (c.dx * c.dx + c.dy * c.dy);
@@ -93,8 +103,8 @@ double turning_rate(const CurvePoint& c) {
 // lobe is alike (f has period 2 pi / z_s), so one lobe is tabulated, on 2^14 cells; the
 // integral from 0 to t is whole lobes, the table up to t's cell and one trapezoid step over
 // the rest of that cell (no interpolation). Its error is the table's: on the paper profile
-// with exact derivatives below 4e-10 m at every t (checked in tests/test_profile.cpp),
-// less than the arc that tol = 1e-8 moves (tol times the speed, at least 3.5e-10 m); the
+// with exact derivatives below 4e-10 m at every t (checked in tests/test_profile.cpp), a
+// tenth of the arc that tol = 1e-7 moves (tol times the speed, at least 3.5e-9 m); the
 // total L is exact to rounding (the trapezoid rule of a smooth periodic function).
 class ArcTable {
  public:
@@ -102,7 +112,10 @@ class ArcTable {
 
   template <class F>
   ArcTable(F&& f, int lobes)
-      : lobes_(lobes), period_(two_pi / lobes), dt_(period_ / cells), f_(cells + 1),
+      : lobes_(lobes),
+        period_(two_pi / lobes),
+        dt_(period_ / cells),
+        f_(cells + 1),
         cum_(cells + 1) {
     for (int j = 0; j <= cells; ++j) f_[j] = f(j * dt_);
     for (int j = 0; j < cells; ++j) cum_[j + 1] = cum_[j] + 0.5 * dt_ * (f_[j] + f_[j + 1]);
@@ -110,13 +123,12 @@ class ArcTable {
 
   double total() const { return lobes_ * lobe(); }
 
-  // Integral from 0 to t in [0, 2 pi].
-  template <class F>
-  double to(double t, F&& f) const {
+  // Integral from 0 to t in [0, 2 pi]; f_t = f(t).
+  double to(double t, double f_t) const {
     const int k = std::clamp(static_cast<int>(t / period_), 0, lobes_ - 1);
     const double tau = t - k * period_;
     const int j = std::clamp(static_cast<int>(tau / dt_), 0, cells - 1);
-    return k * lobe() + in_cell(j, tau, f(tau));
+    return k * lobe() + in_cell(j, tau, f_t);
   }
 
   // Eqs. 11-15: t where the integral from 0 reaches `target` (< total). The bracket (a, b)
@@ -127,7 +139,7 @@ class ArcTable {
     const int k = std::min(static_cast<int>(target / lobe()), lobes_ - 1);
     const double rest = target - k * lobe();
     const auto above = std::upper_bound(cum_.begin(), cum_.end() - 1, rest);
-    const int j = static_cast<int>(above - cum_.begin()) - 1;
+    const int j = std::max(static_cast<int>(above - cum_.begin()) - 1, 0);  // rest >= -0
     double a = j * dt_, b = (j + 1) * dt_;
     while (0.5 * (b - a) >= tol) {
       const double mid = 0.5 * (a + b);
@@ -212,11 +224,34 @@ double method_radius(const WheelProfile& out, const ProfileOptions& p, int i) {
       return curvature_radius_fd(out.geometry, out.t[i], p.fd_step, p.fd_precision);
     case CurvatureMethod::circle3: {
       const int prev = (i + n - 1) % n, next = (i + 1) % n;
-      return curvature_radius_circle3(out.x[prev], out.y[prev], out.x[i], out.y[i],
-                                      out.x[next], out.y[next]);
+      return curvature_radius_circle3(out.x[prev], out.y[prev], out.x[i], out.y[i], out.x[next],
+                                      out.y[next]);
     }
   }
   return 0.0;
+}
+
+// Gauss elimination with partial pivoting of the augmented 3x3 system m (as the paper's
+// Fortran); false when it is singular.
+bool gauss_solve(double m[3][4], double x[3]) {
+  for (int col = 0; col < 3; ++col) {
+    int pivot = col;
+    for (int r = col + 1; r < 3; ++r) {
+      if (std::abs(m[r][col]) > std::abs(m[pivot][col])) pivot = r;
+    }
+    if (m[pivot][col] == 0.0) return false;
+    std::swap(m[col], m[pivot]);
+    for (int r = col + 1; r < 3; ++r) {
+      const double f = m[r][col] / m[col][col];
+      for (int k = col; k < 4; ++k) m[r][k] -= f * m[col][k];
+    }
+  }
+  for (int r = 2; r >= 0; --r) {
+    double sum = m[r][3];
+    for (int k = r + 1; k < 3; ++k) sum -= m[r][k] * x[k];
+    x[r] = sum / m[r][r];
+  }
+  return true;
 }
 
 }  // namespace
@@ -255,30 +290,13 @@ double curvature_radius_fd(const WheelGeometry& w, double t, double h, Precision
   return curvature_radius(d.dx, d.dy, d.ddx, d.ddy);
 }
 
-double curvature_radius_circle3(double x0, double y0, double x1, double y1, double x2,
-                                double y2) {
-  // Eq. 18 as written (absolute coordinates), Gauss elimination with partial pivoting.
+double curvature_radius_circle3(double x0, double y0, double x1, double y1, double x2, double y2) {
+  // Eq. 18 as written, in absolute coordinates.
   double m[3][4] = {{2 * x0, 2 * y0, 1, -(x0 * x0 + y0 * y0)},
                     {2 * x1, 2 * y1, 1, -(x1 * x1 + y1 * y1)},
                     {2 * x2, 2 * y2, 1, -(x2 * x2 + y2 * y2)}};
-  for (int col = 0; col < 3; ++col) {
-    int pivot = col;
-    for (int r = col + 1; r < 3; ++r) {
-      if (std::abs(m[r][col]) > std::abs(m[pivot][col])) pivot = r;
-    }
-    if (m[pivot][col] == 0.0) return std::numeric_limits<double>::infinity();  // collinear
-    std::swap(m[col], m[pivot]);
-    for (int r = col + 1; r < 3; ++r) {
-      const double f = m[r][col] / m[col][col];
-      for (int k = col; k < 4; ++k) m[r][k] -= f * m[col][k];
-    }
-  }
   double abc[3];
-  for (int r = 2; r >= 0; --r) {
-    double sum = m[r][3];
-    for (int k = r + 1; k < 3; ++k) sum -= m[r][k] * abc[k];
-    abc[r] = sum / m[r][r];
-  }
+  if (!gauss_solve(m, abc)) return std::numeric_limits<double>::infinity();  // collinear
   // Eq. 19; the centre on the right of the chord 0 -> 2 means a concave (negative) radius.
   const double xc = -abc[0], yc = -abc[1];
   const double r = std::sqrt(std::max(0.0, xc * xc + yc * yc - abc[2]));
@@ -303,7 +321,7 @@ WheelProfile build_profile(const GearboxOptions& g, const ProfileOptions& p, dou
   for (int i = 0; i < n; ++i) {
     const CurvePoint c = curve_point(w, out.t[i]);
     out.x[i] = c.x, out.y[i] = c.y;
-    out.s[i] = exact.to(out.t[i], exact_speed);
+    out.s[i] = exact.to(out.t[i], speed(c));
     out.R_exact[i] = curvature_radius(c.dx, c.dy, c.ddx, c.ddy);
   }
   out.R.resize(n), out.bounded.resize(n);

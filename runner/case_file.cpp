@@ -3,6 +3,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <cstring>
 #include <cmath>
 #include <fmt/format.h>
 #include <fstream>
@@ -171,7 +172,7 @@ void CaseBuilder::set(std::string_view key, const YAML::Node& value, const Origi
     if (!expected.empty())
       problem(origin, fmt::format("{}: expected {}, got {}", key, expected, describe(value)));
     else
-      origins_[std::string(key)] = origin;
+      origins_[std::string(key)] = origin, last_ = origin, last_key_ = key;
   });
   if (found) return;
   std::string hint = suggest_key(key);
@@ -192,7 +193,7 @@ void CaseBuilder::apply_map(const YAML::Node& map, const std::string& file,
     const std::string key = prefix.empty() ? name : fmt::format("{}.{}", prefix, name);
     if (is_case_key(key))
       set(key, item.second, origin_of(item.second, file));
-    else if (item.second.IsMap() && is_key_prefix(key))
+    else if (is_key_prefix(key))
       apply_map(item.second, file, key);
     else
       set(key, item.second, origin_of(item.first, file));  // reports the unknown key
@@ -220,11 +221,12 @@ const Case& CaseBuilder::check() {
   if (problems_.empty()) {
     for (const auto& p : validate(case_)) {
       auto it = origins_.find(p.key);
-      // A broken bound that no source wrote (a default made invalid by another key) is
-      // reported at the first source, so the user knows which file to open.
-      Origin at = it != origins_.end() ? it->second : Origin{};
-      if (it == origins_.end() && !origins_.empty()) at = Origin{origins_.begin()->second.where};
-      problem(at, fmt::format("{}: {}", p.key, p.message));
+      // A default made invalid by another key is reported where that key was last set.
+      if (it != origins_.end())
+        problem(it->second, fmt::format("{}: {}", p.key, p.message));
+      else
+        problem(last_, fmt::format("{}: {} (the default, made invalid by {})", p.key, p.message,
+                                   last_key_));
     }
   }
   if (!problems_.empty()) {
@@ -308,6 +310,95 @@ std::string key_json(const Case& c, std::string_view key) {
     if (k == key) out = value_json(member);
   });
   return out;
+}
+
+}  // namespace cyclo
+
+namespace cyclo {
+
+int key_index(std::string_view key) {
+  const auto& keys = case_keys();
+  auto it = std::find(keys.begin(), keys.end(), key);
+  return it == keys.end() ? -1 : static_cast<int>(it - keys.begin());
+}
+
+void copy_key(const Case& from, Case& to, int k) {
+  const void* src = nullptr;
+  int i = 0;
+  for_each_key(from, [&](std::string_view, const auto& m) {
+    if (i++ == k) src = &m;
+  });
+  i = 0;
+  for_each_key(to, [&](std::string_view, auto& m) {
+    if (i++ == k) m = *static_cast<const std::decay_t<decltype(m)>*>(src);
+  });
+}
+
+std::string assign_number(Case& c, int k, double x) {
+  std::string expected;
+  int i = 0;
+  for_each_key(c, [&](std::string_view, auto& m) {
+    if (i++ != k) return;
+    using T = std::decay_t<decltype(m)>;
+    if constexpr (std::is_same_v<T, double> || std::is_same_v<T, std::optional<double>>) {
+      m = x;
+    } else if constexpr (std::is_same_v<T, int>) {
+      if (x != std::floor(x) || std::fabs(x) > 2e9)
+        expected = fmt::format("an integer, got {}", x);
+      else
+        m = static_cast<int>(x);
+    } else {
+      expected = "a value that is not a number (use an explicit list)";
+    }
+  });
+  return expected;
+}
+
+bool is_numeric_key(int k) {
+  bool numeric = false;
+  int i = 0;
+  Case c;
+  for_each_key(c, [&](std::string_view, auto& m) {
+    using T = std::decay_t<decltype(m)>;
+    if (i++ == k)
+      numeric = std::is_same_v<T, double> || std::is_same_v<T, int> ||
+                std::is_same_v<T, std::optional<double>>;
+  });
+  return numeric;
+}
+
+std::pair<uint64_t, uint64_t> case_fingerprint(const Case& c) {
+  // Two independent 64-bit mixes of every member's bits (splitmix64 finalizer).
+  uint64_t a = 0x9e3779b97f4a7c15ull, b = 0xbf58476d1ce4e5b9ull;
+  auto mix = [](uint64_t z) {
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+    return z ^ (z >> 31);
+  };
+  auto add = [&](uint64_t v) {
+    a = mix(a ^ v) + 0x632be59bd9b4e019ull;
+    b = mix(b + v * 0xff51afd7ed558ccdull) ^ a;
+  };
+  auto add_double = [&](double d) {
+    uint64_t bits;
+    std::memcpy(&bits, &d, sizeof bits);
+    add(bits);
+  };
+  for_each_key(c, [&](std::string_view key, const auto& m) {
+    using T = std::decay_t<decltype(m)>;
+    if (is_output_key(key)) return;
+    if constexpr (std::is_same_v<T, double>) {
+      add_double(m);
+    } else if constexpr (std::is_same_v<T, std::optional<double>>) {
+      add(m.has_value());
+      add_double(m.value_or(0.0));
+    } else if constexpr (std::is_same_v<T, std::array<double, 2>>) {
+      add_double(m[0]), add_double(m[1]);
+    } else {
+      add(static_cast<uint64_t>(m));
+    }
+  });
+  return {a, b};
 }
 
 }  // namespace cyclo

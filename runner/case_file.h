@@ -3,6 +3,7 @@
 // with a message that names its place, the key and what was expected.
 #pragma once
 
+#include <cstdint>
 #include <map>
 #include <span>
 #include <string>
@@ -50,6 +51,8 @@ class CaseBuilder {
   Case case_;
   std::map<std::string, Origin, std::less<>> origins_;
   std::vector<std::string> problems_;
+  Origin last_;           // where the most recent value was set
+  std::string last_key_;  // and its key
 };
 
 // Loads a case file and applies --set arguments; throws InputError on any problem.
@@ -72,5 +75,21 @@ std::string case_json(const Case& c, bool identity = true);
 std::string job_hash(const Case& c);
 // The value of one key as JSON text ("0.0028", "\"fd\"", "null", "[0.25,0.5]").
 std::string key_json(const Case& c, std::string_view key);
+
+}  // namespace cyclo
+
+namespace cyclo {
+
+// Keys by position in for_each_key order, for code that handles many cases quickly.
+int key_index(std::string_view key);  // -1 when unknown
+// Copies key k's value from one case to another.
+void copy_key(const Case& from, Case& to, int k);
+// Sets a numeric key k (double, integer or optional number) to x; "" or what the key
+// expects when it is not numeric or x is not an integer for an integer key.
+std::string assign_number(Case& c, int k, double x);
+// True when key k holds a number (so that generators such as linspace apply to it).
+bool is_numeric_key(int k);
+// A 128-bit fingerprint of every value of the case but output.*: equal for equal cases.
+std::pair<uint64_t, uint64_t> case_fingerprint(const Case& c);
 
 }  // namespace cyclo

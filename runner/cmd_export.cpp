@@ -1,8 +1,91 @@
-// cyclo export: being written (results database issue).
+// cyclo export --db FILE (--study NAME [--format csv|json] | --timeseries JOB) [-o FILE]:
+// a study's table or a job's stored time series, as a file for other tools.
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
+#include <CLI/CLI.hpp>
+
+#include "db/export.h"
+#include "db/results.h"
+#include "db/sqlite.h"
 #include "runner/commands.h"
+#include "runner/errors.h"
+#include "runner/output_file.h"
 
 namespace cyclo {
 
-void setup_export(CLI::App& sub, Action& action) { setup_pending(sub, action); }
+namespace {
+
+struct ExportArgs {
+  std::string db;
+  std::string study;
+  std::string job;
+  std::string format = "csv";
+  std::string out;
+};
+
+std::string study_table(ResultsDb& db, const ExportArgs& a) {
+  if (!db.study(a.study)) {
+    const auto names = db.study_names();
+    throw InputError(
+        fmt::format("{}: no study '{}' (studies: {})", a.db, a.study,
+                    names.empty() ? "none" : fmt::format("{}", fmt::join(names, ", "))));
+  }
+  return export_study(db, a.study, a.format == "json" ? TableFormat::json : TableFormat::csv);
+}
+
+std::string series_table(ResultsDb& db, const ExportArgs& a) {
+  const auto ids = jobs_with_prefix(db, a.job);
+  if (ids.empty()) throw InputError(fmt::format("{}: no job id starts with '{}'", a.db, a.job));
+  if (ids.size() > 1)
+    throw InputError(
+        fmt::format("{}: '{}' is ambiguous, {} job ids start with it ({}, {}, ...): "
+                    "give more digits",
+                    a.db, a.job, ids.size(), ids[0], ids[1]));
+  std::optional<std::string> csv = export_timeseries(db, ids[0]);
+  if (!csv)
+    throw InputError(
+        fmt::format("{}: job {} has no stored time series (a study stores them "
+                    "when it sets timeseries: {{every: N}})",
+                    a.db, ids[0]));
+  return *csv;
+}
+
+int run_export(const ExportArgs& a) {
+  if (a.study.empty() == a.job.empty())
+    throw InputError("give --study NAME (a study's table) or --timeseries JOB (a job's series)");
+  std::string text;
+  try {
+    ResultsDb db(a.db, sql::Open::read_only);
+    text = a.job.empty() ? study_table(db, a) : series_table(db, a);
+  } catch (const sql::Error& e) {
+    throw InputError(e.what());
+  }
+  write_output(a.out, text);
+  return kExitOk;
+}
+
+}  // namespace
+
+void setup_export(CLI::App& sub, Action& action) {
+  auto a = std::make_shared<ExportArgs>();
+  sub.add_option("--db", a->db, "Results database")->required()->check(CLI::ExistingFile);
+  auto* study = sub.add_option("--study", a->study, "Write this study's table: its view v_NAME");
+  auto* series = sub.add_option("--timeseries", a->job,
+                                "Write this job's stored time series as CSV (any unique prefix "
+                                "of its id)")
+                     ->type_name("JOB");
+  auto* format = sub.add_option("--format", a->format, "csv (default) or json")
+                     ->check(CLI::IsMember({"csv", "json"}));
+  study->excludes(series);
+  format->excludes(series);
+  sub.add_option("-o,--output", a->out, "Write here instead of standard output");
+  sub.footer(
+      "The table has one row per job (idx, job, status, one column per swept key with dots as\n"
+      "'_', one per metric). CSV: a header row, NULL as an empty field. JSON: an array of\n"
+      "objects, NULL as null. Numbers in shortest round-trip form: reading them back gives\n"
+      "the stored bits (pandas: read_csv(..., float_precision='round_trip')).");
+  sub.callback([&action, a] { action = [a] { return run_export(*a); }; });
+}
 
 }  // namespace cyclo

@@ -53,7 +53,8 @@ TEST(CaseFile, EveryKeyIsWrittenInThePaperFile) {
   // The case files document every key: a key added to case.h must be added there too.
   const YAML::Node root = YAML::LoadFile(kPaper);
   for (const auto& key : case_keys()) {
-    YAML::Node n = root;
+    YAML::Node n;
+    n.reset(root);
     size_t start = 0;
     bool found = true;
     for (;;) {
@@ -63,7 +64,7 @@ TEST(CaseFile, EveryKeyIsWrittenInThePaperFile) {
         found = false;
         break;
       }
-      n = n[part];
+      n.reset(n[part]);  // (operator= would assign into the tree)
       if (dot == std::string::npos) break;
       start = dot + 1;
     }

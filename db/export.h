@@ -1,0 +1,23 @@
+// A study's results, or one stored time series, as a file for other tools: CSV with a
+// header row, or JSON (an array of objects). Numbers are written in shortest round-trip
+// form, so reading them back gives the stored bits; NULL is an empty CSV field or null.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace cyclo {
+
+class ResultsDb;
+
+enum class TableFormat { csv, json };
+
+// The study's view (which must exist), one row per job in index order.
+std::string export_study(ResultsDb& db, const std::string& study, TableFormat format);
+// The ids of the jobs that start with `prefix`, sorted.
+std::vector<std::string> jobs_with_prefix(ResultsDb& db, const std::string& prefix);
+// A job's stored time series as CSV (its columns as header); nullopt when it has none.
+std::optional<std::string> export_timeseries(ResultsDb& db, const std::string& job);
+
+}  // namespace cyclo

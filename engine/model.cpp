@@ -1,0 +1,428 @@
+#include "engine/model.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "engine/detmath.h"
+#include "engine/tableau.h"
+
+// Only basic IEEE-754 operations, std::sqrt and cyclo::dm below (MODEL.md §9).
+
+namespace cyclo {
+
+namespace {
+
+constexpr double kTwoPi = 2.0 * dm::pi;
+
+Eigen::Vector2d polar(double r, double angle) {
+  double s, c;
+  dm::sincos(angle, &s, &c);
+  return {r * c, r * s};
+}
+
+inline double cross(const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+  return a.x() * b.y() - a.y() * b.x();
+}
+inline Eigen::Vector2d perp(const Eigen::Vector2d& a) { return {-a.y(), a.x()}; }
+
+// The output pins Q_j in the output frame (MODEL.md §1) [m].
+std::vector<Eigen::Vector2d> pins(const OutputMechanism& o) {
+  std::vector<Eigen::Vector2d> q;
+  for (int j = 0; j < o.pins; ++j) q.push_back(polar(o.pin_circle_radius, kTwoPi * j / o.pins));
+  return q;
+}
+
+double pitch_radius(const GearboxOptions& g) { return g.eccentricity * g.sleeves / g.short_width; }
+
+// Bodies and joints of MODEL.md §5, in the body order of Model.
+Multibody gearbox_mechanism(const Case& c) {
+  const BodiesOptions& b = c.bodies;
+  const GearboxOptions& g = c.gearbox;
+  std::vector<BodyInertia> bodies = {{b.input_shaft.mass, b.input_shaft.inertia},
+                                     {b.wheel.mass, b.wheel.inertia},
+                                     {b.wheel.mass, b.wheel.inertia},
+                                     {b.output_shaft.mass, b.output_shaft.inertia}};
+  std::vector<Joint> joints;
+  auto revolute = [&](int parent, int child, Eigen::Vector2d parent_point) {
+    Joint j;
+    j.parent = parent, j.child = child, j.parent_point = parent_point;
+    joints.push_back(j);
+  };
+  revolute(-1, Model::kInput, Eigen::Vector2d::Zero());
+  Joint driver;
+  driver.kind = JointKind::driver;
+  driver.child = Model::kInput;
+  joints.push_back(driver);
+  for (int w = 0; w < kWheels; ++w)  // the cams at e, angles 0 and pi
+    revolute(Model::kInput, Model::kWheel0 + w, polar(g.eccentricity, dm::pi * w));
+  revolute(-1, Model::kOutput, Eigen::Vector2d::Zero());
+  const double rp = pitch_radius(g);
+  for (int k = 0; k < g.sleeves; ++k) {
+    bodies.push_back({b.sleeve_ext.mass, b.sleeve_ext.inertia});
+    revolute(-1, static_cast<int>(bodies.size()) - 1, polar(rp, kTwoPi * k / g.sleeves));
+  }
+  for (const Eigen::Vector2d& pin : pins(g.output)) {
+    bodies.push_back({b.sleeve_int.mass, b.sleeve_int.inertia});
+    revolute(Model::kOutput, static_cast<int>(bodies.size()) - 1, pin);
+  }
+  const BaumgarteOptions& s = c.solver.baumgarte;
+  return Multibody(std::move(bodies), std::move(joints), {s.alpha, s.beta});
+}
+
+}  // namespace
+
+Model::Model(const Case& c)
+    : options(c),
+      tableau(&cyclo::tableau(c.solver.integrator)),
+      profile(build_profile(c.gearbox, c.profile, c.stiffness.r_max)),
+      profile_index(build_profile_index(profile)),
+      sleeves_ext(c.gearbox.sleeves),
+      sleeves_int(c.gearbox.output.pins),
+      lobes(c.gearbox.sleeves - 1),
+      sleeve_radius_ext(c.gearbox.sleeve_radius),
+      sleeve_radius_int(c.gearbox.output.sleeve_radius),
+      hole_radius(c.gearbox.output.sleeve_radius + c.gearbox.eccentricity +
+                  c.gearbox.output.hole_clearance),
+      law(normal_law(c.contact)),
+      stiffness(stiffness_law(c.stiffness)),
+      friction(c.contact.friction),
+      mechanism(gearbox_mechanism(c)) {
+  const GearboxOptions& g = c.gearbox;
+  driver_row = mechanism.joint_row(1);
+  // Conjugate assembly (MODEL.md §1): a wheel centred at e (cos phi, sin phi) touches every
+  // sleeve when turned by -(phi + pi)/z_s; the holes then sit at pin + wheel centre.
+  const std::vector<Eigen::Vector2d> pin = pins(g.output);
+  for (int w = 0; w < kWheels; ++w) {
+    cam_angle[w] = dm::pi * w;
+    wheel_angle0[w] = -(cam_angle[w] + dm::pi) / lobes;
+    double s, co;
+    dm::sincos(-wheel_angle0[w], &s, &co);
+    for (const Eigen::Vector2d& p : pin) holes[w].push_back({co * p.x() - s * p.y(), s * p.x() + co * p.y()});
+  }
+  const int n = profile.size();
+  profile_stiffness.resize(n);
+  profile_bounded.resize(n);
+  const bool hertz = stiffness.model == StiffnessModel::hertz;
+  for (int i = 0; i < n; ++i) {
+    const ContactStiffness k = external_stiffness(stiffness, profile.R[i], sleeve_radius_ext);
+    profile_stiffness[i] = k.stiffness;
+    profile_bounded[i] = hertz && (profile.bounded[i] || k.radius_bounded);
+  }
+  hole_stiffness = internal_stiffness(stiffness, sleeve_radius_int, hole_radius);
+  if (!hertz) hole_stiffness.radius_bounded = false;
+
+  const int nb = mechanism.bodies();
+  const BodiesOptions& b = c.bodies;
+  mass = {b.input_shaft.mass, b.wheel.mass, b.wheel.mass, b.output_shaft.mass};
+  inertia = {b.input_shaft.inertia, b.wheel.inertia, b.wheel.inertia, b.output_shaft.inertia};
+  for (int k = 0; k < sleeves_ext; ++k)
+    mass.push_back(b.sleeve_ext.mass), inertia.push_back(b.sleeve_ext.inertia);
+  for (int j = 0; j < sleeves_int; ++j)
+    mass.push_back(b.sleeve_int.mass), inertia.push_back(b.sleeve_int.inertia);
+
+  // At rest, input shaft at angle 0: the positions every joint prescribes.
+  initial_state = Eigen::VectorXd::Zero(6 * nb);
+  for (int w = 0; w < kWheels; ++w) {
+    const Eigen::Vector2d centre = polar(g.eccentricity, cam_angle[w]);
+    initial_state.segment<3>(3 * (kWheel0 + w)) << centre.x(), centre.y(), wheel_angle0[w];
+  }
+  const double rp = pitch_radius(g);
+  for (int k = 0; k < sleeves_ext; ++k)
+    initial_state.segment<2>(3 * (kSleeveExt0 + k)) = polar(rp, kTwoPi * k / sleeves_ext);
+  for (int j = 0; j < sleeves_int; ++j) initial_state.segment<2>(3 * (sleeve_int0() + j)) = pin[j];
+}
+
+ContactHistory::ContactHistory(const Model& m)
+    : in_contact(m.pairs(), 0), impact_velocity(m.pairs(), 0.0) {}
+
+Evaluation::Evaluation(const Model& m)
+    : contact(m.pairs(), 0),
+      bounded(m.pairs(), 0),
+      penetration(m.pairs(), 0.0),
+      rate(m.pairs(), 0.0),
+      stiffness(m.pairs(), 0.0),
+      normal_velocity(m.pairs(), 0.0),
+      elastic(m.pairs(), 0.0),
+      force(m.pairs(), 0.0),
+      dissipation(m.pairs(), 0.0),
+      sleeve_force(m.sleeves_ext + m.sleeves_int, Eigen::Vector2d::Zero()) {}
+
+Workspace::Workspace(const Model& m)
+    : solver(m.mechanism),
+      force(m.mechanism.coordinates(), 0.0),
+      lambda(m.mechanism.constraints(), 0.0),
+      residual(m.mechanism.constraints(), 0.0),
+      hint(kWheels * m.sleeves_ext, 0),
+      hint_in_contact(kWheels * m.sleeves_ext, 0) {}
+
+DriverMotion drive_motion(const DriveOptions& d, double t) {
+  const double omega = d.speed_rpm * kTwoPi / 60.0;  // [rad/s]
+  const double T = d.ramp_time;
+  if (t <= 0.0) return {};
+  if (t >= T) return {omega * (0.5 * T + (t - T)), omega, 0.0};  // both ramps cover omega T/2
+  const double s = t / T;
+  if (d.ramp == Ramp::linear) return {0.5 * omega * T * s * s, omega * s, omega / T};
+  // Speed omega (3s^2 - 2s^3); the angle is its exact integral.
+  return {omega * T * s * s * s * (1.0 - 0.5 * s), omega * s * s * (3.0 - 2.0 * s),
+          omega / T * 6.0 * s * (1.0 - s)};
+}
+
+namespace {
+
+// A body's centre, velocity and spin from the state.
+struct BodyMotion {
+  Eigen::Vector2d centre, velocity;  // [m], [m/s]
+  double omega;                      // [rad/s]
+  Eigen::Vector2d point_velocity(const Eigen::Vector2d& p) const {
+    return velocity + omega * perp(p - centre);
+  }
+};
+
+BodyMotion body_motion(const Eigen::VectorXd& y, int nq, int b) {
+  return {{y[3 * b], y[3 * b + 1]}, {y[nq + 3 * b], y[nq + 3 * b + 1]}, y[nq + 3 * b + 2]};
+}
+
+void apply_force(std::vector<double>& F, int b, const BodyMotion& body, const Eigen::Vector2d& at,
+                 const Eigen::Vector2d& f) {
+  F[3 * b] += f.x();
+  F[3 * b + 1] += f.y();
+  F[3 * b + 2] += cross(at - body.centre, f);
+}
+
+// One contact point between a wheel and a sleeve, both bodies in `Contact`.
+struct Contact {
+  const Model& m;
+  std::vector<double>& F;
+  int wheel_body, sleeve_body;
+  const BodyMotion& wheel;
+  const BodyMotion& sleeve;
+  Eigen::Vector2d& sleeve_force;
+};
+
+struct PointForce {
+  double force, dissipation, normal_velocity, rate;
+};
+
+// normal: unit, the direction the sleeve pushes the wheel; the wheel's and the sleeve's
+// material points at the contact. impact_velocity < 0: this contact starts now.
+PointForce contact_force(const Contact& c, double stiffness, double penetration,
+                         double impact_velocity, const Eigen::Vector2d& normal,
+                         const Eigen::Vector2d& wheel_point, const Eigen::Vector2d& sleeve_point) {
+  const Eigen::Vector2d slip = c.wheel.point_velocity(wheel_point) - c.sleeve.point_velocity(sleeve_point);
+  const Eigen::Vector2d tangent = perp(normal);
+  const double vn = slip.dot(normal), vt = slip.dot(tangent);
+  const double rate = -vn;
+  const NormalForce fn =
+      normal_force(c.m.law, stiffness, penetration, rate, impact_velocity < 0.0 ? rate : impact_velocity);
+  const double ft = friction_force(c.m.friction, fn.force, vt);
+  const Eigen::Vector2d f = fn.force * normal + ft * tangent;  // on the wheel
+  apply_force(c.F, c.wheel_body, c.wheel, wheel_point, f);
+  apply_force(c.F, c.sleeve_body, c.sleeve, sleeve_point, -f);
+  c.sleeve_force -= f;
+  return {fn.force, fn.dissipation + std::abs(ft * vt), vn, rate};
+}
+
+struct WheelFrame {
+  BodyMotion body;
+  double cos, sin;  // of the wheel angle
+  Eigen::Vector2d to_global(const Eigen::Vector2d& p) const {  // rotation only
+    return {cos * p.x() - sin * p.y(), sin * p.x() + cos * p.y()};
+  }
+};
+
+void record_pair(Evaluation& out, int p, bool bounded, double penetration, double stiffness,
+                 const PointForce& f) {
+  out.contact[p] = 1;
+  out.bounded[p] = bounded;
+  out.penetration[p] = penetration;
+  out.rate[p] = f.rate;
+  out.stiffness[p] = stiffness;
+  out.normal_velocity[p] = f.normal_velocity;
+}
+
+void clear_pair(Evaluation& out, int p) {
+  out.contact[p] = 0, out.bounded[p] = 0;
+  out.penetration[p] = 0.0, out.rate[p] = 0.0, out.stiffness[p] = 0.0;
+  out.normal_velocity[p] = 0.0, out.elastic[p] = 0.0, out.force[p] = 0.0;
+  out.dissipation[p] = 0.0;
+}
+
+// Wheel w against external sleeve k: search in the wheel frame, then the force at the
+// deepest point (or at every interfering point, contact.points: all).
+void external_contact(const Model& m, const ContactHistory& history, const WheelFrame& wf, int w,
+                      int k, const Eigen::VectorXd& y, Workspace& ws, Evaluation& out) {
+  const int nq = m.mechanism.coordinates();
+  const int p = m.pair_ext(w, k);
+  const int sb = Model::kSleeveExt0 + k;
+  const BodyMotion sleeve = body_motion(y, nq, sb);
+  const Eigen::Vector2d d = sleeve.centre - wf.body.centre;
+  const double sx = wf.cos * d.x() + wf.sin * d.y(), sy = -wf.sin * d.x() + wf.cos * d.y();
+  const WheelProfile& prof = m.profile;
+  const bool brute = m.options.contact.search == ContactSearch::brute;
+  const int hp = w * m.sleeves_ext + k;
+  const NearestPoint nearest =
+      brute ? nearest_point_brute(prof, sx, sy)
+            : nearest_point_window(prof, m.profile_index, sx, sy,
+                                   ws.hint_in_contact[hp] ? ws.hint[hp] : -1);
+  const double q = m.sleeve_radius_ext;
+  const double penetration = q - std::sqrt(nearest.distance2);  // computed once, here
+  ws.hint[hp] = nearest.index;
+  ws.hint_in_contact[hp] = penetration > 0.0;
+  clear_pair(out, p);
+  if (!(penetration > 0.0)) return;
+
+  Contact c{m, ws.force, Model::kWheel0 + w, sb, wf.body, sleeve, out.sleeve_force[k]};
+  const double v0 = history.in_contact[p] ? history.impact_velocity[p] : -1.0;
+  // The force at profile point i, inside the sleeve by delta (its own distance, d2).
+  auto point = [&](int i, double delta, double d2) {
+    const double dist = std::sqrt(d2);
+    const Eigen::Vector2d normal = wf.to_global({(prof.x[i] - sx) / dist, (prof.y[i] - sy) / dist});
+    const Eigen::Vector2d wheel_point = wf.body.centre + wf.to_global({prof.x[i], prof.y[i]});
+    const double K = m.profile_stiffness[i];
+    const PointForce f =
+        contact_force(c, K, delta, v0, normal, wheel_point, sleeve.centre + q * normal);
+    out.elastic[p] += elastic_energy(m.law, K, delta);
+    out.force[p] += f.force;
+    out.dissipation[p] += f.dissipation;
+    return f;
+  };
+  const int deepest = nearest.index;
+  const PointForce f = point(deepest, penetration, nearest.distance2);
+  record_pair(out, p, m.profile_bounded[deepest], penetration, m.profile_stiffness[deepest], f);
+  if (m.options.contact.points == ContactPoints::deepest) return;
+
+  // contact.points: all. The interfering run around the deepest point, then (brute force
+  // only) any interfering point outside it.
+  const int n = prof.size();
+  auto interference = [&](int i, double* d2) {
+    const double dx = prof.x[i] - sx, dy = prof.y[i] - sy;
+    *d2 = dx * dx + dy * dy;
+    return q - std::sqrt(*d2);
+  };
+  int left = deepest, right = deepest;
+  double d2;
+  for (int i = (deepest + n - 1) % n, steps = 1; steps < n; i = (i + n - 1) % n, ++steps) {
+    const double delta = interference(i, &d2);
+    if (!(delta > 0.0)) break;
+    point(i, delta, d2);
+    left = i;
+  }
+  for (int i = (deepest + 1) % n, steps = 1; steps < n && i != left; i = (i + 1) % n, ++steps) {
+    const double delta = interference(i, &d2);
+    if (!(delta > 0.0)) break;
+    point(i, delta, d2);
+    right = i;
+  }
+  if (!brute) return;
+  for (int i = (right + 1) % n; i != left; i = (i + 1) % n) {
+    const double delta = interference(i, &d2);
+    if (delta > 0.0) point(i, delta, d2);
+  }
+}
+
+// Wheel w against internal sleeve j: a circle inside a circle, constant curvature.
+void internal_contact(const Model& m, const ContactHistory& history, const WheelFrame& wf, int w,
+                      int j, const Eigen::VectorXd& y, Workspace& ws, Evaluation& out) {
+  const int nq = m.mechanism.coordinates();
+  const int p = m.pair_int(w, j);
+  const int sb = m.sleeve_int0() + j;
+  const BodyMotion sleeve = body_motion(y, nq, sb);
+  const Eigen::Vector2d hole = wf.body.centre + wf.to_global(m.holes[w][j]);
+  const Eigen::Vector2d d = sleeve.centre - hole;
+  const double dist = std::sqrt(d.x() * d.x() + d.y() * d.y());
+  const double penetration = dist + m.sleeve_radius_int - m.hole_radius;
+  clear_pair(out, p);
+  if (!(penetration > 0.0)) return;
+  const Eigen::Vector2d normal = d / dist;  // hole centre to sleeve centre: pushes the wheel
+  Contact c{m, ws.force, Model::kWheel0 + w, sb, wf.body, sleeve, out.sleeve_force[m.sleeves_ext + j]};
+  const double K = m.hole_stiffness.stiffness;
+  const double v0 = history.in_contact[p] ? history.impact_velocity[p] : -1.0;
+  const PointForce f = contact_force(c, K, penetration, v0, normal, hole + m.hole_radius * normal,
+                                     sleeve.centre + m.sleeve_radius_int * normal);
+  out.elastic[p] = elastic_energy(m.law, K, penetration);
+  out.force[p] = f.force;
+  out.dissipation[p] = f.dissipation;
+  record_pair(out, p, m.hole_stiffness.radius_bounded, penetration, K, f);
+}
+
+}  // namespace
+
+void evaluate(const Model& m, const ContactHistory& history, double t, const Eigen::VectorXd& y,
+              Workspace& ws, Evaluation& out, Eigen::VectorXd& dydt) {
+  const int nq = m.mechanism.coordinates();
+  // Kinematics.
+  const DriverMotion drive = drive_motion(m.options.drive, t);
+  std::array<WheelFrame, kWheels> wheel;
+  for (int w = 0; w < kWheels; ++w) {
+    const int b = Model::kWheel0 + w;
+    wheel[w].body = body_motion(y, nq, b);
+    dm::sincos(y[3 * b + 2], &wheel[w].sin, &wheel[w].cos);
+  }
+  std::fill(ws.force.begin(), ws.force.end(), 0.0);
+  ws.force[3 * Model::kOutput + 2] = m.options.load.torque;  // opposes the output's -z turn
+  for (Eigen::Vector2d& f : out.sleeve_force) f.setZero();
+
+  // Contact search and contact forces.
+  for (int w = 0; w < kWheels; ++w) {
+    for (int k = 0; k < m.sleeves_ext; ++k) external_contact(m, history, wheel[w], w, k, y, ws, out);
+    for (int j = 0; j < m.sleeves_int; ++j) internal_contact(m, history, wheel[w], w, j, y, ws, out);
+  }
+
+  // Eq. 2.
+  dydt.head(nq) = y.tail(nq);
+  m.mechanism.solve(y.data(), y.data() + nq, {&drive, 1}, ws.force.data(), dydt.data() + nq,
+                    ws.lambda.data(), ws.solver);
+
+  // Moments and powers (MODEL.md §7), forces taken at the sleeve centres.
+  out.torque_in = ws.lambda[m.driver_row];
+  out.housing_moment = 0.0;
+  for (int k = 0; k < m.sleeves_ext; ++k) {
+    const int b = Model::kSleeveExt0 + k;
+    out.housing_moment += cross({y[3 * b], y[3 * b + 1]}, out.sleeve_force[k]);
+  }
+  double moment_out = 0.0;
+  for (int j = 0; j < m.sleeves_int; ++j) {
+    const int b = m.sleeve_int0() + j;
+    moment_out += cross({y[3 * b], y[3 * b + 1]}, out.sleeve_force[m.sleeves_ext + j]);
+  }
+  out.torque_out = -moment_out;
+  out.power_in = out.torque_in * y[nq + 3 * Model::kInput + 2];
+  out.power_out = out.torque_out * -y[nq + 3 * Model::kOutput + 2];
+  double dissipated = 0.0;
+  for (double d : out.dissipation) dissipated += d;
+  out.power_dissipated = dissipated;
+}
+
+void update_history(const Model& m, const Evaluation& at_new_state, ContactHistory& history) {
+  for (int p = 0; p < m.pairs(); ++p) {
+    if (at_new_state.contact[p] && !history.in_contact[p])
+      history.impact_velocity[p] = at_new_state.rate[p];
+    history.in_contact[p] = at_new_state.contact[p];
+  }
+}
+
+double kinetic_energy(const Model& m, const Eigen::VectorXd& y) {
+  const int nq = m.mechanism.coordinates();
+  double e = 0.0;
+  for (int b = 0; b < m.mechanism.bodies(); ++b) {
+    const double vx = y[nq + 3 * b], vy = y[nq + 3 * b + 1], w = y[nq + 3 * b + 2];
+    e += 0.5 * m.mass[b] * (vx * vx + vy * vy) + 0.5 * m.inertia[b] * w * w;
+  }
+  return e;
+}
+
+double constraint_violation(const Model& m, double t, const Eigen::VectorXd& y, Workspace& ws) {
+  const DriverMotion drive = drive_motion(m.options.drive, t);
+  m.mechanism.residual(y.data(), {&drive, 1}, ws.residual.data(), ws.solver);
+  double worst = 0.0;
+  for (double r : ws.residual) worst = std::max(worst, std::abs(r));
+  return worst;
+}
+
+double wheel_lag(const Model& m, int wheel, const Eigen::VectorXd& y) {
+  const double phi_in = y[3 * Model::kInput + 2];
+  const double conjugate = -(phi_in + m.cam_angle[wheel] + dm::pi) / m.lobes;
+  return y[3 * (Model::kWheel0 + wheel) + 2] - conjugate;
+}
+
+}  // namespace cyclo

@@ -1,0 +1,56 @@
+// cyclo expand STUDY [--limit K] [--set K=V]...: the jobs a study expands to.
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+
+#include "runner/commands.h"
+#include "runner/study.h"
+
+namespace cyclo {
+
+namespace {
+
+struct ExpandArgs {
+  std::string study;
+  std::vector<std::string> sets;
+  long long limit = 20;
+  long long max_jobs = 1'000'000;
+};
+
+int run_expand(const ExpandArgs& a) {
+  const Study s = load_study(a.study, a.sets, a.max_jobs);
+  const auto swept = s.swept_names();
+  std::string table = fmt::format("{:>8}  {:<16}", "index", "job");
+  for (const auto& k : swept) table += fmt::format("  {}", k);
+  table += "\n";
+  JobSequence seq(s);
+  Job job;
+  long long n = 0;
+  while (seq.next(job)) {
+    if (n++ >= a.limit) continue;
+    table += fmt::format("{:>8}  {:<16}", job.index, job_hash(job.value).substr(0, 16));
+    for (const auto& [key, value] : job_parameters(s, job.value))
+      table += fmt::format("  {:>{}}", value, key.size());
+    table += "\n";
+  }
+  fmt::print("study {}: {} jobs", s.name, n);
+  if (seq.repeats() > 0)
+    fmt::print(" ({} sweep entries, {} of them repeat another job)", s.raw_size(), seq.repeats());
+  fmt::print("; swept: {}\n{}", fmt::join(swept, ", "), table);
+  if (n > a.limit) fmt::print("... {} more (--limit)\n", n - a.limit);
+  return 0;
+}
+
+}  // namespace
+
+void setup_expand(CLI::App& sub, Action& action) {
+  auto a = std::make_shared<ExpandArgs>();
+  sub.add_option("study", a->study, "Study file (YAML), e.g. studies/demo.yaml")->required();
+  sub.add_option("--limit", a->limit, "How many jobs to list (default 20)");
+  sub.add_option("--set", a->sets, "Override a case value for every job: KEY=VALUE")
+      ->type_name("KEY=VALUE");
+  sub.add_option("--max-jobs", a->max_jobs, "Refuse studies with more jobs (default 1000000)");
+  sub.footer("Prints the job count and the first jobs with their ids and swept values; runs nothing.");
+  sub.callback([&action, a] { action = [a] { return run_expand(*a); }; });
+}
+
+}  // namespace cyclo

@@ -1,0 +1,107 @@
+// cyclo run STUDY [--db FILE] [-j N] [--set K=V]... [--retry-failed] [--rerun-stale]
+//                 [--replace] [--dry-run] [--job-timeout S] [--shard I/N]
+#include <omp.h>
+#include <spdlog/spdlog.h>
+
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+
+#include "db/sqlite.h"
+#include "runner/commands.h"
+#include "runner/errors.h"
+#include "runner/runner.h"
+
+namespace cyclo {
+
+namespace {
+
+struct RunArgs {
+  std::string study, db, shard;
+  std::vector<std::string> sets;
+  int threads = 0;
+  long long job_timeout = 0;
+  RunOptions options;
+};
+
+// "I/N" with 0 <= I < N.
+void parse_shard(const std::string& text, RunOptions& o) {
+  int i = -1, n = 0;
+  char slash = 0, extra = 0;
+  if (std::sscanf(text.c_str(), "%d%c%d%c", &i, &slash, &n, &extra) != 3 || slash != '/' ||
+      n < 1 || i < 0 || i >= n)
+    throw InputError(fmt::format("--shard {}: expected I/N with 0 <= I < N, e.g. 0/4", text));
+  o.shard = i, o.shards = n;
+}
+
+int run_run(RunArgs& a) {
+  RunOptions& o = a.options;
+  if (!a.shard.empty()) parse_shard(a.shard, o);
+  o.threads = a.threads > 0 ? a.threads : omp_get_num_procs();
+  if (a.job_timeout > 0) o.job_timeout = a.job_timeout;
+  const Study s = load_study(a.study, a.sets);
+  std::string db_path = !a.db.empty() ? a.db : !s.db_path.empty() ? s.db_path : "results.db";
+  if (a.db.empty() && o.shards > 1)
+    db_path = fmt::format("results.shard-{}-of-{}.db", o.shard, o.shards);
+
+  RunSummary r;
+  try {
+    ResultsDb db(db_path, !o.dry_run);
+    r = run_study(s, db, o);
+  } catch (const sql::Error& e) {
+    throw InputError(e.what());
+  }
+  const std::string where = o.shards > 1 ? fmt::format(" (shard {}/{})", o.shard, o.shards) : "";
+  fmt::print("study {}{}: {} jobs", s.name, where, r.jobs);
+  if (r.repeats) fmt::print(" ({} repeated sweep entries)", r.repeats);
+  fmt::print(", {} already stored", r.already);
+  if (r.stale)
+    fmt::print(" ({} computed by another cyclo commit{})", r.stale,
+               o.rerun_stale ? ", run again" : "; --rerun-stale runs them again");
+  if (r.failed_before) fmt::print(", {} failed before (--retry-failed)", r.failed_before);
+  if (o.dry_run) {
+    fmt::print("; would run {} with {} threads into {}\n", r.to_run, o.threads, db_path);
+    return kExitOk;
+  }
+  if (r.to_run == 0) {
+    fmt::print("; nothing to run ({})\n", db_path);
+    return r.failed_before ? kExitFailedJobs : kExitOk;
+  }
+  fmt::print("; ran {}: {} done, {} diverged, {} failed -> {}\n",
+             r.done + r.diverged + r.failed, r.done, r.diverged, r.failed, db_path);
+  if (r.interrupted) {
+    spdlog::warn("interrupted: {} jobs not run; run the same command again to resume",
+                 r.to_run - r.done - r.diverged - r.failed);
+    return kExitInterrupted;
+  }
+  return r.failed || r.failed_before ? kExitFailedJobs : kExitOk;
+}
+
+}  // namespace
+
+void setup_run(CLI::App& sub, Action& action) {
+  auto a = std::make_shared<RunArgs>();
+  sub.add_option("study", a->study, "Study file (YAML), e.g. studies/demo.yaml")->required();
+  sub.add_option("--db", a->db, "Results database (default: the study's db:, else results.db)");
+  sub.add_option("-j,--jobs", a->threads, "Simulations at a time (default: the number of cores)");
+  sub.add_option("--set", a->sets, "Override a case value for every job: KEY=VALUE (recorded "
+                                   "with the study; a swept key is refused)")
+      ->type_name("KEY=VALUE");
+  sub.add_flag("--retry-failed", a->options.retry_failed, "Run failed jobs again");
+  sub.add_flag("--rerun-stale", a->options.rerun_stale,
+               "Run again the jobs stored by another cyclo commit");
+  sub.add_flag("--replace", a->options.replace,
+               "Link the study name to its changed definition (stored results are kept)");
+  sub.add_flag("--dry-run", a->options.dry_run, "Say what would run; run and write nothing");
+  sub.add_option("--job-timeout", a->job_timeout,
+                 "Wall-clock limit per job in seconds; a job over it fails as 'timeout'");
+  sub.add_option("--shard", a->shard,
+                 "Run only shard I of N (job index mod N = I), by default into "
+                 "results.shard-I-of-N.db")
+      ->type_name("I/N");
+  sub.footer(
+      "Resumes by default: jobs already done in the database are not run again.\n"
+      "Exit codes: 0 every job done or diverged, 3 some failed, 2 bad input, 130 Ctrl-C.");
+  sub.callback([&action, a] { action = [a] { return run_run(*a); }; });
+}
+
+}  // namespace cyclo

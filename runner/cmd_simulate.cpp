@@ -1,0 +1,148 @@
+// cyclo simulate CASE [--set K=V]... [-o DIR] [--quiet]: one simulation, its time series
+// and metrics.
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fmt/format.h>
+#include <fstream>
+
+#include "engine/simulate.h"
+#include "runner/case_file.h"
+#include "runner/commands.h"
+#include "runner/errors.h"
+#include "runner/output_file.h"
+
+namespace cyclo {
+
+namespace {
+
+struct SimulateArgs {
+  std::string case_path;
+  std::vector<std::string> sets;
+  std::string out_dir = "out";
+  bool quiet = false;
+};
+
+// Streams rows to DIR/timeseries.csv as they come (a long run's series need not fit in
+// memory), numbers in shortest round-trip form.
+class CsvSeries : public SeriesSink {
+ public:
+  explicit CsvSeries(const std::string& path) : path_(path), out_(path, std::ios::trunc) {
+    if (!out_) throw InputError(fmt::format("{}: cannot write the file", path));
+  }
+  void columns(std::span<const std::string> names) override {
+    out_ << fmt::format("{}\n", fmt::join(names, ","));
+  }
+  void row(std::span<const double> values) override {
+    buf_.clear();
+    for (size_t i = 0; i < values.size(); ++i) {
+      if (i) buf_.push_back(',');
+      fmt::format_to(std::back_inserter(buf_), "{}", values[i]);
+    }
+    buf_.push_back('\n');
+    out_.write(buf_.data(), static_cast<std::streamsize>(buf_.size()));
+  }
+  void close() {
+    out_.close();
+    if (!out_) throw InputError(fmt::format("{}: cannot write the file", path_));
+  }
+
+ private:
+  std::string path_;
+  std::ofstream out_;
+  fmt::memory_buffer buf_;
+};
+
+std::string json_number(std::optional<double> v) { return v ? fmt::format("{}", *v) : "null"; }
+
+std::string json_string(std::string_view s) {
+  std::string out = "\"";
+  for (char ch : s) {
+    if (ch == '"' || ch == '\\') out += '\\';
+    if (static_cast<unsigned char>(ch) < 0x20) {
+      out += fmt::format("\\u{:04x}", ch);
+      continue;
+    }
+    out += ch;
+  }
+  return out + "\"";
+}
+
+const char* termination_name(Termination t) {
+  switch (t) {
+    case Termination::completed: return "completed";
+    case Termination::diverged: return "diverged";
+    case Termination::stopped: return "stopped";
+    case Termination::timed_out: return "timed_out";
+  }
+  return "";
+}
+
+int run_simulate(const SimulateArgs& a) {
+  const Case c = load_case(a.case_path, a.sets);
+  std::error_code ec;
+  std::filesystem::create_directories(a.out_dir, ec);
+  if (ec) throw InputError(fmt::format("{}: cannot create the directory: {}", a.out_dir, ec.message()));
+  CsvSeries csv(a.out_dir + "/timeseries.csv");
+
+  RunControl control;
+  control.every = c.output.every;
+  control.sink = &csv;
+  const auto start = std::chrono::steady_clock::now();
+  const bool show = !a.quiet && isatty(STDERR_FILENO);
+  bool drawn = false;
+  if (show)
+    control.progress = [&](double t) {
+      const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      if (wall < 1.0 || t <= 0) return;
+      const double rate = t / wall;  // simulated seconds per wall second
+      fmt::print(stderr, "\rsimulate: t = {:.4f} of {} s ({:.0f}%), {:.3f} s/s, ETA {:.1f} s\033[K",
+                 t, c.solver.t_end, 100 * t / c.solver.t_end, rate, (c.solver.t_end - t) / rate);
+      std::fflush(stderr);
+      drawn = true;
+    };
+  const SimulationResult r = simulate(*build_model(c), control);
+  if (drawn) fmt::print(stderr, "\n");
+  csv.close();
+
+  const auto names = metric_names();
+  std::string json = "{\n  \"metrics\": {\n";
+  for (size_t i = 0; i < names.size(); ++i)
+    json += fmt::format("    \"{}\": {}{}\n", names[i], json_number(r.metrics[i]),
+                        i + 1 < names.size() ? "," : "");
+  json += fmt::format(
+      "  }},\n  \"termination\": \"{}\",\n  \"failure_reason\": {},\n  \"end_time\": {},\n"
+      "  \"wall_time\": {},\n  \"series_sha256\": \"{}\",\n  \"job\": \"{}\",\n  \"case\": {}\n}}\n",
+      termination_name(r.termination),
+      r.failure_reason.empty() ? "null" : json_string(r.failure_reason), r.end_time, r.wall_time,
+      r.series_sha256, job_hash(c), case_json(c, false));
+  write_output(a.out_dir + "/metrics.json", json);
+
+  std::string table;
+  for (size_t i = 0; i < names.size(); ++i)
+    table += fmt::format("  {:<26} {}\n", names[i], r.metrics[i] ? fmt::format("{:.6g}", *r.metrics[i]) : "null");
+  fmt::print("{}: {} at t = {} s{}{} ({:.2f} s wall)\n{}", a.case_path, termination_name(r.termination),
+             r.end_time, r.failure_reason.empty() ? "" : ": ", r.failure_reason, r.wall_time, table);
+  fmt::print("wrote {}/timeseries.csv and {}/metrics.json\n", a.out_dir, a.out_dir);
+  return kExitOk;
+}
+
+}  // namespace
+
+void setup_simulate(CLI::App& sub, Action& action) {
+  auto a = std::make_shared<SimulateArgs>();
+  sub.add_option("case", a->case_path, "Case file (YAML), e.g. studies/cases/paper.yaml")->required();
+  sub.add_option("--set", a->sets, "Override a case value: KEY=VALUE (dotted key, YAML value)")
+      ->type_name("KEY=VALUE");
+  sub.add_option("-o,--output", a->out_dir, "Directory for timeseries.csv and metrics.json (default out)");
+  sub.add_flag("-q,--quiet", a->quiet, "No progress line on stderr");
+  sub.footer(
+      "Exit 0 when the run ended, converged or diverged (divergence is a result, reported\n"
+      "with its time and reason); 2 on bad input. Rows every output.every steps.");
+  sub.callback([&action, a] { action = [a] { return run_simulate(*a); }; });
+}
+
+}  // namespace cyclo

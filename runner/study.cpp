@@ -1,0 +1,612 @@
+#include "runner/study.h"
+
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fmt/format.h>
+#include <regex>
+
+#include "engine/detmath.h"
+#include "engine/sha256.h"
+#include "runner/errors.h"
+
+namespace cyclo {
+
+namespace {
+
+Origin at(const YAML::Node& n, const std::string& file) {
+  const YAML::Mark m = n.Mark();
+  return m.line < 0 ? Origin{file} : Origin{file, m.line + 1, m.column + 1};
+}
+
+// Collects a study's problems and throws them together.
+class Problems {
+ public:
+  void add(const Origin& o, std::string msg) { list_.push_back(o.prefix() + msg); }
+  bool empty() const { return list_.empty(); }
+  void throw_if_any() const {
+    if (list_.empty()) return;
+    std::string all;
+    for (const auto& p : list_) all += (all.empty() ? "" : "\n") + p;
+    throw InputError(all);
+  }
+
+ private:
+  std::vector<std::string> list_;
+};
+
+uint64_t splitmix(uint64_t z) {
+  z += 0x9e3779b97f4a7c15ull;
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+  return z ^ (z >> 31);
+}
+
+// A pseudo-random permutation of [0, n) evaluated one index at a time (a Feistel network
+// with cycle-walking), so a Latin hypercube of any size needs no stored permutation.
+uint64_t permute(uint64_t i, uint64_t n, uint64_t key) {
+  int half = 1;
+  while ((uint64_t{1} << (2 * half)) < n) ++half;
+  const uint64_t mask = (uint64_t{1} << half) - 1;
+  do {
+    uint64_t l = i >> half, r = i & mask;
+    for (int round = 0; round < 4; ++round) {
+      uint64_t f = splitmix(r ^ splitmix(key + static_cast<uint64_t>(round))) & mask;
+      uint64_t t = l ^ f;
+      l = r;
+      r = t;
+    }
+    i = (l << half) | r;
+  } while (i >= n);
+  return i;
+}
+
+double unit_random(uint64_t seed, uint64_t var, uint64_t i) {
+  const uint64_t bits = splitmix(splitmix(seed ^ splitmix(var)) ^ i);
+  return static_cast<double>(bits >> 11) * 0x1.0p-53;  // [0, 1)
+}
+
+// log-space interpolation with cyclo's own exp/log (MODEL.md §9).
+double log_lerp(double a, double b, double u) {
+  return dm::exp(dm::log(a) + u * (dm::log(b) - dm::log(a)));
+}
+
+class StudyParser {
+ public:
+  StudyParser(Study& s, Problems& p) : s_(s), p_(p) {}
+
+  // A value of `key` written as the YAML node `v`.
+  std::optional<Assignment> value(int key, const std::string& name, const YAML::Node& v) {
+    CaseBuilder b(s_.base);
+    const Origin o = at(v, s_.path);
+    b.set(name, v, o);
+    try {
+      b.check();
+    } catch (const InputError& e) {
+      p_.add({}, e.what());
+      return std::nullopt;
+    }
+    return Assignment{key, b.value(), o};
+  }
+
+  std::optional<Assignment> number(int key, const std::string& name, double x,
+                                   const Origin& o) {
+    Assignment a{key, s_.base, o};
+    std::string expected = assign_number(a.holder, key, x);
+    if (!expected.empty()) {
+      p_.add(o, fmt::format("{}: expected {}", name, expected));
+      return std::nullopt;
+    }
+    for (const auto& prob : validate(a.holder))
+      if (prob.key == name) {
+        p_.add(o, fmt::format("{}: {}", name, prob.message));
+        return std::nullopt;
+      }
+    return a;
+  }
+
+  int key(const YAML::Node& k) {
+    const std::string name = k.as<std::string>();
+    const int idx = key_index(name);
+    if (idx < 0) {
+      const std::string hint = suggest_key(name);
+      p_.add(at(k, s_.path), fmt::format("unknown key {} in the sweep{}", name,
+                                         hint.empty() ? "" : " — did you mean " + hint + "?"));
+      return -1;
+    }
+    if (is_output_key(name)) {
+      p_.add(at(k, s_.path), fmt::format("{} is an output setting; it cannot be swept", name));
+      return -1;
+    }
+    if (std::find(s_.swept.begin(), s_.swept.end(), idx) == s_.swept.end())
+      s_.swept.push_back(idx);
+    return idx;
+  }
+
+  // VALUES: a list, a single value, or a generator.
+  std::vector<Assignment> values(int k, const std::string& name, const YAML::Node& v) {
+    std::vector<Assignment> out;
+    auto push = [&](std::optional<Assignment> a) {
+      if (a) out.push_back(std::move(*a));
+    };
+    if (v.IsSequence()) {
+      for (const auto& item : v) push(value(k, name, item));
+    } else if (v.IsMap() && v.size() == 1 &&
+               (v["linspace"] || v["logspace"] || v["range"])) {
+      generator(k, name, v, push);
+    } else if (v.IsMap() && name != "metrics.window") {
+      p_.add(at(v, s_.path),
+             fmt::format("{}: expected a list of values or one of linspace: [a, b, n], "
+                         "logspace: [a, b, n], range: [start, stop, step]", name));
+    } else {
+      push(value(k, name, v));
+    }
+    if (out.empty() && p_.empty())
+      p_.add(at(v, s_.path), fmt::format("{}: the sweep gives no values", name));
+    return out;
+  }
+
+  template <class Push>
+  void generator(int k, const std::string& name, const YAML::Node& v, Push& push) {
+    const std::string kind = v.begin()->first.as<std::string>();
+    const YAML::Node args = v.begin()->second;
+    const Origin o = at(args, s_.path);
+    double a = 0, b = 0, c = 0;
+    try {
+      if (!args.IsSequence() || args.size() != 3) throw YAML::Exception({}, "");
+      a = args[0].as<double>(), b = args[1].as<double>(), c = args[2].as<double>();
+    } catch (const YAML::Exception&) {
+      p_.add(o, fmt::format("{}: {} expects three numbers", name, kind));
+      return;
+    }
+    if (!is_numeric_key(k)) {
+      p_.add(o, fmt::format("{}: {} needs a numeric key", name, kind));
+      return;
+    }
+    if (kind == "range") {
+      if (!(c != 0) || !std::isfinite(a + b + c) || (b - a) / c > 1e7) {
+        p_.add(o, fmt::format("{}: range: [start, stop, step] needs a finite step that "
+                              "reaches stop", name));
+        return;
+      }
+      for (long long i = 0;; ++i) {
+        const double x = a + static_cast<double>(i) * c;
+        if (c > 0 ? x >= b : x <= b) break;
+        push(number(k, name, x, o));
+      }
+      return;
+    }
+    const long long n = static_cast<long long>(c);
+    if (c != std::floor(c) || n < 1 || n > 10'000'000) {
+      p_.add(o, fmt::format("{}: {}: [a, b, n] needs a whole number n >= 1", name, kind));
+      return;
+    }
+    if (kind == "logspace" && !(a > 0 && b > 0)) {
+      p_.add(o, fmt::format("{}: logspace needs positive bounds", name));
+      return;
+    }
+    for (long long i = 0; i < n; ++i) {
+      const double u = n == 1 ? 0.0 : static_cast<double>(i) / static_cast<double>(n - 1);
+      double x = kind == "linspace" ? a + (b - a) * u : log_lerp(a, b, u);
+      if (i == n - 1 && n > 1) x = b;  // the end is exact
+      if (i == 0) x = a;
+      push(number(k, name, x, o));
+    }
+  }
+
+  void block(const YAML::Node& node) {
+    const Origin o = at(node, s_.path);
+    if (!node.IsMap() || node.size() != 1) {
+      p_.add(o, "a sweep block is a map with one of grid, zip, list, centered, random");
+      return;
+    }
+    const std::string kind = node.begin()->first.as<std::string>();
+    const YAML::Node body = node.begin()->second;
+    SweepBlock b{};
+    b.origin = o;
+    if (kind == "grid" || kind == "zip") {
+      b.kind = kind == "grid" ? SweepBlock::Kind::grid : SweepBlock::Kind::zip;
+      if (!body.IsMap() || body.size() == 0) {
+        p_.add(at(body, s_.path), fmt::format("{}: expected a map KEY: VALUES", kind));
+        return;
+      }
+      for (const auto& item : body) {
+        const int k = key(item.first);
+        if (k >= 0) b.axes.push_back(values(k, item.first.as<std::string>(), item.second));
+      }
+      if (b.kind == SweepBlock::Kind::zip)
+        for (const auto& axis : b.axes)
+          if (axis.size() != b.axes[0].size()) {
+            p_.add(at(body, s_.path),
+                   fmt::format("zip: the lists have unequal lengths ({} and {})",
+                               b.axes[0].size(), axis.size()));
+            return;
+          }
+    } else if (kind == "list") {
+      b.kind = SweepBlock::Kind::list;
+      if (!body.IsSequence()) {
+        p_.add(at(body, s_.path), "list: expected a list of maps {KEY: VALUE, ...}");
+        return;
+      }
+      for (const auto& entry : body) {
+        if (!entry.IsMap()) {
+          p_.add(at(entry, s_.path), "list: each entry is a map {KEY: VALUE, ...}");
+          continue;
+        }
+        std::vector<Assignment> e;
+        for (const auto& item : entry) {
+          const int k = key(item.first);
+          if (k < 0) continue;
+          if (auto a = value(k, item.first.as<std::string>(), item.second)) e.push_back(*a);
+        }
+        b.entries.push_back(std::move(e));
+      }
+    } else if (kind == "centered") {
+      b.kind = SweepBlock::Kind::centered;
+      centered(body, b);
+    } else if (kind == "random") {
+      b.kind = SweepBlock::Kind::random;
+      random(body, b);
+    } else {
+      p_.add(at(node.begin()->first, s_.path),
+             fmt::format("unknown sweep block {} (expected grid, zip, list, centered or random)",
+                         kind));
+      return;
+    }
+    s_.blocks.push_back(std::move(b));
+  }
+
+  void centered(const YAML::Node& body, SweepBlock& b) {
+    if (!body.IsMap() || !body["center"] || !body["steps"] || !body["center"].IsMap() ||
+        !body["steps"].IsMap()) {
+      p_.add(at(body, s_.path), "centered: expected {center: {KEY: X}, steps: {KEY: [step, count]}}");
+      return;
+    }
+    std::vector<Assignment> center;
+    for (const auto& item : body["center"]) {
+      const int k = key(item.first);
+      if (k >= 0)
+        if (auto a = value(k, item.first.as<std::string>(), item.second)) center.push_back(*a);
+    }
+    b.entries.push_back(center);
+    for (const auto& item : body["steps"]) {
+      const std::string name = item.first.as<std::string>();
+      const int k = key(item.first);
+      if (k < 0) continue;
+      auto c = std::find_if(center.begin(), center.end(), [&](auto& a) { return a.key == k; });
+      double step = 0, count = 0, x0 = 0;
+      const Origin o = at(item.second, s_.path);
+      try {
+        step = item.second[0].as<double>(), count = item.second[1].as<double>();
+      } catch (const YAML::Exception&) {
+        count = -1;
+      }
+      if (!item.second.IsSequence() || item.second.size() != 2 || count < 1 ||
+          count != std::floor(count) || !std::isfinite(step)) {
+        p_.add(o, fmt::format("{}: steps are [step, count] with a whole count >= 1", name));
+        continue;
+      }
+      if (c == center.end() || !is_numeric_key(k)) {
+        p_.add(o, fmt::format("{}: a stepped key needs a numeric value in center", name));
+        continue;
+      }
+      x0 = YAML::Load(key_json(c->holder, name)).as<double>();
+      for (int sign : {+1, -1})
+        for (int j = 1; j <= static_cast<int>(count); ++j) {
+          auto a = number(k, name, x0 + sign * j * step, o);
+          if (!a) continue;
+          std::vector<Assignment> e = center;
+          for (auto& x : e)
+            if (x.key == k) x = *a;
+          b.entries.push_back(std::move(e));
+        }
+    }
+  }
+
+  void random(const YAML::Node& body, SweepBlock& b) {
+    const Origin o = at(body, s_.path);
+    if (!body.IsMap() || !body["samples"] || !body["vary"] || !body["vary"].IsMap()) {
+      p_.add(o, "random: expected {samples: N, seed: S, vary: {KEY: {uniform: [a, b]}}}");
+      return;
+    }
+    try {
+      b.samples = body["samples"].as<long long>();
+      b.seed = body["seed"] ? body["seed"].as<uint64_t>() : 0;
+    } catch (const YAML::Exception&) {
+      p_.add(o, "random: samples and seed are whole numbers");
+      return;
+    }
+    if (b.samples < 1) p_.add(at(body["samples"], s_.path), "random: samples must be >= 1");
+    for (const auto& item : body["vary"]) {
+      const std::string name = item.first.as<std::string>();
+      const int k = key(item.first);
+      if (k < 0) continue;
+      const YAML::Node d = item.second;
+      const Origin vo = at(d, s_.path);
+      const bool is_map = d.IsMap() && d.size() == 1;
+      const std::string dist = is_map ? d.begin()->first.as<std::string>() : "";
+      double lo = 0, hi = 0;
+      bool ok = is_map && (dist == "uniform" || dist == "loguniform") && is_numeric_key(k);
+      if (ok) try {
+          lo = d.begin()->second[0].as<double>(), hi = d.begin()->second[1].as<double>();
+          ok = d.begin()->second.size() == 2 && lo < hi && (dist == "uniform" || lo > 0);
+        } catch (const YAML::Exception&) {
+          ok = false;
+        }
+      if (!ok) {
+        p_.add(vo, fmt::format("{}: expected {{uniform: [a, b]}} or {{loguniform: [a, b]}} "
+                               "with a < b (and a > 0 for loguniform) on a numeric key", name));
+        continue;
+      }
+      // Both bounds must be valid values of the key.
+      if (number(k, name, lo, vo) && number(k, name, hi, vo))
+        b.variables.push_back({k, dist == "loguniform", lo, hi, vo});
+    }
+  }
+
+ private:
+  Study& s_;
+  Problems& p_;
+};
+
+void apply(const std::vector<Assignment>& list, Case& c) {
+  for (const auto& a : list) copy_key(a.holder, c, a.key);
+}
+
+// The assignments block b makes for its local job j (random blocks write into c directly).
+void apply_block(const SweepBlock& b, long long j, Case& c) {
+  switch (b.kind) {
+    case SweepBlock::Kind::grid:
+      // Mixed radix, the last key fastest (as nested loops in the written order).
+      for (size_t a = b.axes.size(); a-- > 0;) {
+        const long long n = static_cast<long long>(b.axes[a].size());
+        const auto& v = b.axes[a][static_cast<size_t>(j % n)];
+        copy_key(v.holder, c, v.key);
+        j /= n;
+      }
+      break;
+    case SweepBlock::Kind::zip:
+      for (const auto& axis : b.axes) copy_key(axis[j].holder, c, axis[j].key);
+      break;
+    case SweepBlock::Kind::list:
+    case SweepBlock::Kind::centered:
+      apply(b.entries[static_cast<size_t>(j)], c);
+      break;
+    case SweepBlock::Kind::random:
+      for (size_t v = 0; v < b.variables.size(); ++v) {
+        const auto& var = b.variables[v];
+        const uint64_t n = static_cast<uint64_t>(b.samples);
+        const uint64_t stratum = permute(static_cast<uint64_t>(j), n, splitmix(b.seed + v));
+        const double u = (static_cast<double>(stratum) + unit_random(b.seed, v, j)) /
+                         static_cast<double>(n);
+        double x = var.log ? log_lerp(var.lo, var.hi, u) : var.lo + (var.hi - var.lo) * u;
+        if (assign_number(c, var.key, x) != "") assign_number(c, var.key, std::round(x));
+      }
+      break;
+  }
+}
+
+// Where block b wrote key k for job j (for messages about a job that fails validation).
+Origin origin_in_block(const SweepBlock& b, long long j, int k) {
+  auto find = [&](const std::vector<Assignment>& list) -> std::optional<Origin> {
+    for (const auto& a : list)
+      if (a.key == k) return a.origin;
+    return std::nullopt;
+  };
+  switch (b.kind) {
+    case SweepBlock::Kind::grid:
+      for (size_t a = b.axes.size(); a-- > 0;) {
+        const long long n = static_cast<long long>(b.axes[a].size());
+        if (b.axes[a][0].key == k) return b.axes[a][static_cast<size_t>(j % n)].origin;
+        j /= n;
+      }
+      break;
+    case SweepBlock::Kind::zip:
+      for (const auto& axis : b.axes)
+        if (axis[0].key == k) return axis[j].origin;
+      break;
+    case SweepBlock::Kind::list:
+    case SweepBlock::Kind::centered:
+      if (auto o = find(b.entries[static_cast<size_t>(j)])) return *o;
+      break;
+    case SweepBlock::Kind::random:
+      for (const auto& v : b.variables)
+        if (v.key == k) return v.origin;
+      break;
+  }
+  return b.origin;
+}
+
+const std::set<std::string> kStudyKeys = {"study", "description", "case", "set",
+                                          "sweep", "timeseries", "db"};
+
+}  // namespace
+
+long long SweepBlock::size() const {
+  switch (kind) {
+    case Kind::grid: {
+      long long n = 1;
+      for (const auto& a : axes) n = a.empty() ? 0 : (n > (1LL << 40) ? n : n * static_cast<long long>(a.size()));
+      return n;
+    }
+    case Kind::zip:
+      return axes.empty() ? 0 : static_cast<long long>(axes[0].size());
+    case Kind::list:
+    case Kind::centered:
+      return static_cast<long long>(entries.size());
+    case Kind::random:
+      return samples;
+  }
+  return 0;
+}
+
+long long Study::raw_size() const {
+  long long n = 0;
+  for (const auto& b : blocks) n += b.size();
+  return n;
+}
+
+std::vector<std::string> Study::swept_names() const {
+  std::vector<std::string> names;
+  for (int k : swept) names.push_back(case_keys()[static_cast<size_t>(k)]);
+  return names;
+}
+
+std::string Study::sets_json() const {
+  std::string out = "[";
+  for (const auto& s : sets) {
+    out += out.size() > 1 ? "," : "";
+    out += '"';
+    for (char ch : s) {
+      if (ch == '"' || ch == '\\') out += '\\';
+      out += ch;
+    }
+    out += '"';
+  }
+  return out + "]";
+}
+
+std::string Study::definition_sha256() const {
+  Sha256 h;
+  for (const std::string* part : {&yaml_text, &case_text}) {
+    h.update(std::to_string(part->size()) + ":");
+    h.update(*part);
+  }
+  h.update(sets_json());
+  return h.hex();
+}
+
+Study load_study(const std::string& path, std::span<const std::string> sets, long long max_jobs) {
+  Study s;
+  s.path = path;
+  s.yaml_text = read_file(path);
+  s.sets.assign(sets.begin(), sets.end());
+  YAML::Node root;
+  try {
+    root = YAML::Load(s.yaml_text);
+  } catch (const YAML::Exception& e) {
+    throw InputError(fmt::format("{}:{}:{}: not valid YAML: {}", path, e.mark.line + 1,
+                                 e.mark.column + 1, e.msg));
+  }
+  Problems p;
+  if (!root.IsMap()) throw InputError(path + ": a study file is a YAML map (study:, case:, sweep:)");
+  for (const auto& item : root) {
+    const std::string k = item.first.as<std::string>();
+    if (!kStudyKeys.contains(k))
+      p.add(at(item.first, path),
+            fmt::format("unknown study key {} (expected study, description, case, set, sweep, "
+                        "timeseries or db){}", k,
+                        is_case_key(k) || suggest_key(k) != ""
+                            ? " — case keys go under set: or sweep:" : ""));
+  }
+  for (const char* required : {"study", "case", "sweep"})
+    if (!root[required]) p.add({path}, fmt::format("missing key {}:", required));
+  p.throw_if_any();
+
+  s.name = root["study"].as<std::string>();
+  if (!std::regex_match(s.name, std::regex("[A-Za-z0-9_-]+")))
+    p.add(at(root["study"], path),
+          fmt::format("study: the name '{}' may use only letters, digits, _ and -", s.name));
+  if (root["description"]) s.description = root["description"].as<std::string>();
+  const std::filesystem::path dir = std::filesystem::path(path).parent_path();
+  s.case_path = (dir / root["case"].as<std::string>()).lexically_normal().string();
+  if (root["db"]) s.db_path = root["db"].as<std::string>();
+  try {
+    s.case_text = read_file(s.case_path);
+  } catch (const InputError&) {
+    p.add(at(root["case"], path), fmt::format("case: cannot read the case file {}", s.case_path));
+    p.throw_if_any();
+  }
+
+  // The base of every job: the case file, then the study's set:, then --set.
+  CaseBuilder base;
+  try {
+    base.apply_map(YAML::Load(s.case_text), s.case_path);
+  } catch (const YAML::Exception& e) {
+    p.add({s.case_path, e.mark.line + 1, e.mark.column + 1}, "not valid YAML: " + e.msg);
+  }
+  if (root["set"]) base.apply_map(root["set"], path);
+  for (const auto& a : sets) base.set_argument(a);
+  try {
+    s.base = base.check();
+  } catch (const InputError& e) {
+    p.add({}, e.what());
+  }
+  p.throw_if_any();
+  s.base_origins = base.origins();
+
+  if (root["timeseries"]) {
+    const YAML::Node t = root["timeseries"];
+    try {
+      s.timeseries.every = t["every"] ? t["every"].as<int>() : 10;
+      if (t["channels"])
+        for (const auto& ch : t["channels"]) s.timeseries.channels.push_back(ch.as<std::string>());
+      if (s.timeseries.every < 1) throw YAML::Exception({}, "");
+    } catch (const YAML::Exception&) {
+      p.add(at(t, path), "timeseries: expected {every: STEPS >= 1, channels: [NAME, ...]}");
+    }
+  }
+
+  StudyParser parser(s, p);
+  const YAML::Node sweep = root["sweep"];
+  if (!sweep.IsSequence())
+    p.add(at(sweep, path), "sweep: expected a list of blocks (- grid: ..., - zip: ..., ...)");
+  else
+    for (const auto& block : sweep) parser.block(block);
+  p.throw_if_any();
+
+  // --set may not fight the sweep.
+  for (const auto& a : sets) {
+    const std::string key = a.substr(0, a.find('='));
+    if (std::find(s.swept.begin(), s.swept.end(), key_index(key)) != s.swept.end())
+      p.add({"--set " + a}, fmt::format("{} is swept by the study; it cannot also be set", key));
+  }
+  const long long n = s.raw_size();
+  if (n == 0) p.add(at(sweep, path), "the study has no jobs");
+  if (n > max_jobs)
+    p.add(at(sweep, path), fmt::format("the study has {} jobs, more than --max-jobs {}", n, max_jobs));
+  p.throw_if_any();
+  return s;
+}
+
+bool JobSequence::next(Job& job) {
+  while (block_ < study_.blocks.size()) {
+    const SweepBlock& b = study_.blocks[block_];
+    if (local_ >= b.size()) {
+      ++block_, local_ = 0;
+      continue;
+    }
+    const long long j = local_++;
+    job.value = study_.base;
+    apply_block(b, j, job.value);
+    if (!seen_.insert(case_fingerprint(job.value)).second) {
+      ++repeats_;
+      continue;
+    }
+    const auto problems = validate(job.value);
+    if (!problems.empty()) {
+      std::string all;
+      for (const auto& prob : problems) {
+        const int k = key_index(prob.key);
+        const bool swept = std::find(study_.swept.begin(), study_.swept.end(), k) != study_.swept.end();
+        Origin o = swept ? origin_in_block(b, j, k) : Origin{study_.path};
+        all += (all.empty() ? "" : "\n") + o.prefix() +
+               fmt::format("{}: {} (in job {} of the study)", prob.key, prob.message, unique_);
+      }
+      throw InputError(all);
+    }
+    job.index = unique_++;
+    return true;
+  }
+  return false;
+}
+
+std::vector<std::pair<std::string, std::string>> job_parameters(const Study& s, const Case& c) {
+  std::vector<std::pair<std::string, std::string>> out;
+  for (const auto& name : s.swept_names()) out.emplace_back(name, key_json(c, name));
+  return out;
+}
+
+}  // namespace cyclo

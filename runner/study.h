@@ -1,0 +1,123 @@
+// A parameter study: a YAML file that names a case and sweeps some of its keys. It expands
+// lazily into jobs (one resolved case each), so a study of 10^6 jobs takes constant memory
+// but for one fingerprint per unique job. Jobs that repeat inside a study are one job;
+// indices count unique jobs in first-appearance order.
+//
+//   study: h_sensitivity            # [A-Za-z0-9_-]+
+//   description: ...
+//   case: cases/paper.yaml          # relative to the study file
+//   set: {solver.t_end: 0.5}        # overrides for every job
+//   sweep:                          # blocks, concatenated
+//     - grid: {KEY: VALUES, ...}    # cartesian product, first key outermost
+//     - zip: {KEY: VALUES, ...}     # element-wise, equal lengths
+//     - list: [{KEY: VALUE, ...}, ...]
+//     - centered: {center: {KEY: X}, steps: {KEY: [step, count]}}
+//     - random: {samples: N, seed: S, vary: {KEY: {uniform: [a, b]} | {loguniform: [a, b]}}}
+//   timeseries: {every: 100, channels: [torque_out, ...]}   # optional
+//   db: results.db                  # optional, relative to the current directory
+//
+// VALUES: a list, a single value, {linspace: [a, b, n]}, {logspace: [a, b, n]} (values, not
+// exponents) or {range: [start, stop, step]} (stop excluded).
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <set>
+#include <span>
+#include <string>
+#include <unordered_set>
+#include <vector>
+
+#include "engine/case.h"
+#include "runner/case_file.h"
+
+namespace cyclo {
+
+// One key set to one value by a sweep: the value lives in `holder` (a case whose key
+// `key` carries it), `origin` is where the value was written.
+struct Assignment {
+  int key = -1;
+  Case holder;
+  Origin origin;
+};
+
+struct SweepBlock {
+  enum class Kind { grid, zip, list, centered, random } kind;
+  // grid / zip: one axis per key, each a list of values.
+  std::vector<std::vector<Assignment>> axes;
+  // list: one entry per job; centered: the center (entries[0]) then one entry per step.
+  std::vector<std::vector<Assignment>> entries;
+  // random (Latin hypercube): per variable its key, distribution and bounds.
+  struct Variable {
+    int key;
+    bool log;
+    double lo, hi;
+    Origin origin;
+  };
+  std::vector<Variable> variables;
+  long long samples = 0;
+  uint64_t seed = 0;
+  Origin origin;
+  long long size() const;
+};
+
+struct TimeseriesRequest {
+  int every = 0;                      // 0: no time series stored
+  std::vector<std::string> channels;  // empty: all
+};
+
+struct Study {
+  std::string name;
+  std::string description;
+  std::string path;       // the study file
+  std::string yaml_text;  // its text
+  std::string case_path;  // resolved
+  std::string case_text;
+  std::vector<std::string> sets;  // --set overrides of this run (the study's own set: is in yaml_text)
+  std::string db_path;            // study's db: (relative to the current directory) or ""
+  TimeseriesRequest timeseries;
+  Case base;                                            // case file + set + --set
+  std::map<std::string, Origin, std::less<>> base_origins;
+  std::vector<SweepBlock> blocks;
+  std::vector<int> swept;  // swept keys, first-appearance order
+
+  long long raw_size() const;  // jobs before removing repeats
+  std::vector<std::string> swept_names() const;
+  std::string definition_sha256() const;
+  std::string sets_json() const;
+};
+
+// Reads and checks a study; InputError with file:line:column on any problem. `max_jobs`
+// bounds raw_size().
+Study load_study(const std::string& path, std::span<const std::string> sets = {},
+                 long long max_jobs = 1'000'000);
+
+struct Job {
+  long long index = 0;  // among the study's unique jobs
+  Case value;
+};
+
+// Walks a study's unique jobs in order. next() returns false at the end; every job is
+// validated and a bad one throws InputError naming the sweep value's place.
+class JobSequence {
+ public:
+  explicit JobSequence(const Study& study) : study_(study) {}
+  bool next(Job& job);
+  long long repeats() const { return repeats_; }  // jobs skipped as repeats so far
+
+ private:
+  const Study& study_;
+  size_t block_ = 0;
+  long long local_ = 0;
+  long long unique_ = 0;
+  long long repeats_ = 0;
+  struct PairHash {
+    size_t operator()(const std::pair<uint64_t, uint64_t>& p) const { return p.first ^ p.second; }
+  };
+  std::unordered_set<std::pair<uint64_t, uint64_t>, PairHash> seen_;
+};
+
+// The swept values of a job as (key, JSON) pairs, in the study's order.
+std::vector<std::pair<std::string, std::string>> job_parameters(const Study& s, const Case& c);
+
+}  // namespace cyclo
