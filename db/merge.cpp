@@ -153,7 +153,7 @@ class Merge {
       snapshots.emplace_back(sources_[i]->connection(), sql::Transaction::read);
     for (size_t i = 1; i < sources_.size(); ++i) plan(*sources_[i], i);
     if (!summary_.refusals.empty()) return summary_;
-    for (size_t i = 1; i < sources_.size(); ++i) write(*sources_[i], i);
+    write();
     count_jobs();
     t.commit();
     return summary_;
@@ -241,16 +241,21 @@ class Merge {
     }
   }
 
-  // Studies, then the jobs this input wins (with their provenance), then the parameters
-  // and links, in the order their foreign keys need.
-  void write(Source& in, size_t i) {
-    sql::Connection& from = in.connection();
+  // Every input's studies, then the jobs each wins (with their provenance), then the
+  // parameters and links: the order their foreign keys need.
+  void write() {
     sql::Connection& to = out().connection();
-    summary_.studies_added +=
-        RowCopy(from, "SELECT * FROM studies", to,
-                "INSERT OR IGNORE INTO studies VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)")
-            .run();
-    write_jobs(from, i);
+    for (size_t i = 1; i < sources_.size(); ++i)
+      summary_.studies_added +=
+          RowCopy(sources_[i]->connection(), "SELECT * FROM studies", to,
+                  "INSERT OR IGNORE INTO studies VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)")
+              .run();
+    for (size_t i = 1; i < sources_.size(); ++i) write_jobs(sources_[i]->connection(), i);
+    for (size_t i = 1; i < sources_.size(); ++i) write_links(sources_[i]->connection());
+  }
+
+  void write_links(sql::Connection& from) {
+    sql::Connection& to = out().connection();
     RowCopy(from, "SELECT * FROM parameters", to,
             "INSERT OR IGNORE INTO parameters VALUES (?, ?, ?)")
         .run();

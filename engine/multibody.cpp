@@ -1,11 +1,10 @@
 #include "engine/multibody.h"
 
 #include <cassert>
+#include <cmath>
 #include <map>
 #include <numeric>
 #include <stdexcept>
-
-#include <Eigen/Cholesky>
 
 #include "engine/detmath.h"
 
@@ -15,6 +14,37 @@ namespace {
 
 // d/dtheta (A(theta) w) = perp(A w).
 inline Eigen::Vector2d perp(const Eigen::Vector2d& w) { return {-w.y(), w.x()}; }
+
+// S x = b for symmetric positive definite S (lower triangle read), in place: S becomes its
+// Cholesky factor L, b becomes x.
+void cholesky_solve(Multibody::Scratch::RowMatrix& S, Eigen::VectorXd& b) {
+  const int n = static_cast<int>(S.rows());
+  double* a = S.data();
+  for (int j = 0; j < n; ++j) {
+    double* rj = a + j * n;
+    double d = rj[j];
+    for (int k = 0; k < j; ++k) d -= rj[k] * rj[k];
+    rj[j] = std::sqrt(d);
+    const double inv = 1.0 / rj[j];
+    for (int i = j + 1; i < n; ++i) {
+      double* ri = a + i * n;
+      double x = ri[j];
+      for (int k = 0; k < j; ++k) x -= ri[k] * rj[k];
+      ri[j] = x * inv;
+    }
+  }
+  for (int i = 0; i < n; ++i) {  // L y = b
+    const double* ri = a + i * n;
+    double x = b[i];
+    for (int k = 0; k < i; ++k) x -= ri[k] * b[k];
+    b[i] = x / ri[i];
+  }
+  for (int i = n - 1; i >= 0; --i) {  // L^T x = y
+    double x = b[i];
+    for (int k = i + 1; k < n; ++k) x -= a[k * n + i] * b[k];
+    b[i] = x / a[i * n + i];
+  }
+}
 
 int find_root(std::vector<int>& parent, int i) {
   while (parent[i] != i) i = parent[i] = parent[parent[i]];
@@ -186,9 +216,7 @@ void Multibody::solve(const double* q, const double* v, std::span<const DriverMo
                                   dr[2] * im[2] * dc[2];
   }
   for (size_t g = 0; g < groups_.size(); ++g) {
-    // Factor in place (lower triangle), no allocation.
-    Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(s.schur[g]);
-    llt.solveInPlace(s.rhs[g]);
+    cholesky_solve(s.schur[g], s.rhs[g]);
     const Group& grp = groups_[g];
     for (size_t i = 0; i < grp.rows.size(); ++i) lambda[grp.rows[i]] = s.rhs[g][i];
   }

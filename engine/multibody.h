@@ -9,8 +9,8 @@
 // each external sleeve alone, the input group (shaft and both wheels) and the output group
 // (shaft and the internal sleeves). Per group, the Schur complement
 // S = D M^-1 D^T (at most 18 x 18 here) is assembled from a list of the row pairs that
-// share a body, found once at build, and factored by a dense Cholesky in preallocated
-// storage; then lambda = S^-1 (gamma - D M^-1 F) and a = M^-1 (F + D^T lambda). No
+// share a body, found once at build, and factored by a small dense Cholesky in preallocated
+// storage (written out: Eigen's LLT costs more in overhead than in arithmetic at 2 x 2); then lambda = S^-1 (gamma - D M^-1 F) and a = M^-1 (F + D^T lambda). No
 // allocation per solve, and no dense LU of the whole 141 x 141 matrix.
 #pragma once
 
@@ -67,7 +67,8 @@ class Multibody {
   struct Scratch {
     explicit Scratch(const Multibody& mb);
     Eigen::VectorXd minv_f;                 // (coordinates) M^-1 F
-    std::vector<Eigen::MatrixXd> schur;     // per group (rows x rows)
+    using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+    std::vector<RowMatrix> schur;           // per group (rows x rows), lower triangle used
     std::vector<Eigen::VectorXd> rhs;       // per group (rows)
     std::vector<double> jacobian;           // (constraints x 2 x 3) entries of D
     std::vector<Eigen::Vector2d> arm;       // (joints x 2) child, parent A u [m]

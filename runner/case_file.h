@@ -44,6 +44,8 @@ class CaseBuilder {
   const Case& value() const { return case_; }
   const std::map<std::string, Origin, std::less<>>& origins() const { return origins_; }
 
+  // The problems found so far (before check()).
+  const std::vector<std::string>& problems() const { return problems_; }
   // Records a problem without a key of the case (e.g. a study's own keys).
   void problem(const Origin& at, std::string message);
 

@@ -12,6 +12,7 @@
 #include <mutex>
 #include <thread>
 
+#include "engine/simulate.h"
 #include "runner/errors.h"
 #include "runner/job.h"
 #include "runner/progress.h"
@@ -126,6 +127,7 @@ RunSummary run_study(const Study& study, ResultsDb& db, const RunOptions& option
 
   StudyRecord record{study.name, study.description, study.yaml_text, study.sets_json(),
                      study.case_text, study.definition_sha256(), study.swept_names()};
+  for (auto name : metric_names()) record.metrics.emplace_back(name);
   if (auto stored = db.study(study.name)) check_definition(*stored, record, options.replace);
 
   std::vector<std::string> ids;

@@ -77,18 +77,41 @@ class StudyParser {
  public:
   StudyParser(Study& s, Problems& p) : s_(s), p_(p) {}
 
-  // A value of `key` written as the YAML node `v`.
-  std::optional<Assignment> value(int key, const std::string& name, const YAML::Node& v) {
+  // Values written together (one list entry, or a single value): converted, and checked
+  // for the bounds of their own keys; combinations with other keys are checked per job.
+  std::vector<Assignment> values_together(const YAML::Node& map_or_value, int single_key = -1,
+                                          const std::string& single_name = "") {
     CaseBuilder b(s_.base);
-    const Origin o = at(v, s_.path);
-    b.set(name, v, o);
-    try {
-      b.check();
-    } catch (const InputError& e) {
-      p_.add({}, e.what());
-      return std::nullopt;
+    std::vector<std::pair<int, Origin>> keys;
+    auto add = [&](int k, const std::string& name, const YAML::Node& v) {
+      const Origin o = at(v, s_.path);
+      b.set(name, v, o);
+      keys.emplace_back(k, o);
+    };
+    if (single_key >= 0) {
+      add(single_key, single_name, map_or_value);
+    } else {
+      for (const auto& item : map_or_value) {
+        const int k = key(item.first);
+        if (k >= 0) add(k, item.first.as<std::string>(), item.second);
+      }
     }
-    return Assignment{key, b.value(), o};
+    bool ok = b.problems().empty();
+    for (const auto& m : b.problems()) p_.add({}, m);  // unknown keys, wrong types
+    if (ok)
+      for (const auto& prob : validate(b.value()))
+        for (const auto& [k, o] : keys)
+          if (k == key_index(prob.key)) p_.add(o, fmt::format("{}: {}", prob.key, prob.message)), ok = false;
+    std::vector<Assignment> out;
+    if (ok)
+      for (const auto& [k, o] : keys) out.push_back(Assignment{k, b.value(), o});
+    return out;
+  }
+
+  std::optional<Assignment> value(int key, const std::string& name, const YAML::Node& v) {
+    auto list = values_together(v, key, name);
+    if (list.empty()) return std::nullopt;
+    return list[0];
   }
 
   std::optional<Assignment> number(int key, const std::string& name, double x,
@@ -235,13 +258,7 @@ class StudyParser {
           p_.add(at(entry, s_.path), "list: each entry is a map {KEY: VALUE, ...}");
           continue;
         }
-        std::vector<Assignment> e;
-        for (const auto& item : entry) {
-          const int k = key(item.first);
-          if (k < 0) continue;
-          if (auto a = value(k, item.first.as<std::string>(), item.second)) e.push_back(*a);
-        }
-        b.entries.push_back(std::move(e));
+        b.entries.push_back(values_together(entry));
       }
     } else if (kind == "centered") {
       b.kind = SweepBlock::Kind::centered;
@@ -264,12 +281,7 @@ class StudyParser {
       p_.add(at(body, s_.path), "centered: expected {center: {KEY: X}, steps: {KEY: [step, count]}}");
       return;
     }
-    std::vector<Assignment> center;
-    for (const auto& item : body["center"]) {
-      const int k = key(item.first);
-      if (k >= 0)
-        if (auto a = value(k, item.first.as<std::string>(), item.second)) center.push_back(*a);
-    }
+    const std::vector<Assignment> center = values_together(body["center"]);
     b.entries.push_back(center);
     for (const auto& item : body["steps"]) {
       const std::string name = item.first.as<std::string>();
@@ -587,13 +599,17 @@ bool JobSequence::next(Job& job) {
     }
     const auto problems = validate(job.value);
     if (!problems.empty()) {
+      // A bound broken by the combination is reported at the first value this job sweeps.
+      std::string values;
+      for (const auto& [key, value] : job_parameters(study_, job.value))
+        values += fmt::format("{}{} = {}", values.empty() ? "" : ", ", key, value);
       std::string all;
       for (const auto& prob : problems) {
         const int k = key_index(prob.key);
         const bool swept = std::find(study_.swept.begin(), study_.swept.end(), k) != study_.swept.end();
-        Origin o = swept ? origin_in_block(b, j, k) : Origin{study_.path};
+        const Origin o = origin_in_block(b, j, swept ? k : study_.swept.front());
         all += (all.empty() ? "" : "\n") + o.prefix() +
-               fmt::format("{}: {} (in job {} of the study)", prob.key, prob.message, unique_);
+               fmt::format("{}: {} (in job {}: {})", prob.key, prob.message, unique_, values);
       }
       throw InputError(all);
     }

@@ -18,6 +18,9 @@ namespace {
 constexpr double pi = std::numbers::pi;
 constexpr double R_p = 0.064;  // e z_k / m, where the sleeve centres sit
 constexpr double q = 0.006;
+// Largest |W'| [m/rad], at the pits (a scan gives 0.22320): a t error dt moves the arc by
+// at most speed_max dt.
+constexpr double speed_max = 0.2233;
 
 struct Vec {
   double x, y;
@@ -307,7 +310,7 @@ TEST(Discretization, ArcLengthExactDerivativesIsUniform) {
   EXPECT_LT(*hi / *lo - 1, 1e-3);
   // Aimed at the absolute arc i L/N: off by at most tol times the largest speed.
   for (int i = 0; i < w.size(); ++i) {
-    EXPECT_NEAR(w.s[i], i * w.length / w.size(), 1e-7 * 0.2233 + 4e-10) << i;
+    EXPECT_NEAR(w.s[i], i * w.length / w.size(), 1e-7 * speed_max + 4e-10) << i;
   }
 }
 
@@ -322,7 +325,7 @@ TEST(Discretization, ArcLengthPaperSettingsSpread) {
   EXPECT_GT(half_spread(fd), 1e-3);  // the paper's method is not exactly uniform...
   EXPECT_LT(half_spread(fd), 0.10);  // ...MODEL.md: about +-7%
   // tol alone: each t_i within tol, i.e. within tol * max speed of its arc (MODEL.md: +-4%).
-  EXPECT_LT(half_spread(exact), 2 * 1e-5 * 0.2233 / (exact.length / 4000));
+  EXPECT_LT(half_spread(exact), 2 * 1e-5 * speed_max / (exact.length / 4000));
   EXPECT_GT(half_spread(exact), 1e-3);
 }
 
@@ -356,7 +359,7 @@ TEST(Discretization, AdaptiveDensityFollowsCurvature) {
     const double a = w.t[i], b = i + 1 < w.size() ? w.t[i + 1] : 2 * pi, h = (b - a) / 16;
     double sum = density(a) + density(b);
     for (int k = 1; k < 16; ++k) sum += (k % 2 ? 4.0 : 2.0) * density(a + k * h);
-    EXPECT_NEAR(sum * h / 3, step, 2 * 1e-7 * 0.52 + 1e-9) << i;
+    EXPECT_NEAR(sum * h / 3, step, 2 * 1e-7 * 2.3 * speed_max + 1e-9) << i;  // density <= 2.3
     const double kappa = 1 / std::abs(curvature_radius_exact(paper(), 0.5 * (a + b)));
     if (kappa > 1.2 * kappa_mean) sharp += c[i], ++n_sharp;
     if (kappa < 0.5 * kappa_mean) flat += c[i], ++n_flat;

@@ -166,7 +166,7 @@ TEST_F(StudyFile, BadInputIsRefusedWithItsPlace) {
       {"  - grid: {output.every: [1, 2]}\n", "", "output.every is an output setting"},
       {"  - grid: {contact.damping: [1]}\n", "cases: x\n", "unknown study key cases"},
       {"  - grid: {solver.dt: [1.0, 1.0e-5]}\n", "",
-       "study.yaml:4:24: solver.t_end: must be at least 1 (got 0.5) (the default, made invalid by solver.dt)"},
+       "study.yaml:4:24: solver.t_end: must be at least 1 (got 0.5) (in job 0: solver.dt = 1)"},
   };
   for (const auto& bad : cases) {
     const std::string e = error(bad.sweep, bad.extra);

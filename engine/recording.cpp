@@ -1,0 +1,251 @@
+#include "engine/recording.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "engine/model.h"
+#include "engine/simulate.h"
+
+namespace cyclo {
+
+namespace {
+
+std::string padded(int number, size_t width) {
+  std::string s = std::to_string(number);
+  if (s.size() < width) s.insert(0, width - s.size(), '0');
+  return s;
+}
+
+}  // namespace
+
+std::vector<std::string> channel_names(const Model& m) {
+  std::vector<std::string> names = {
+      "t",           "phi_in",           "omega_in",           "phi_out",
+      "omega_out",   "torque_in",        "torque_out",         "housing_moment",
+      "power_in",    "power_out",        "power_dissipated",   "energy_elastic",
+      "energy_dissipated", "energy_kinetic", "penetration_ext_max", "penetration_int_max",
+      "force_ext_max", "force_int_max"};
+  const size_t width = std::max<size_t>(2, std::to_string(m.sleeves_ext).size());
+  for (int k = 0; k < m.sleeves_ext; ++k) names.push_back("force_ext_" + padded(k + 1, width));
+  for (int j = 0; j < m.sleeves_int; ++j) names.push_back("force_int_" + std::to_string(j + 1));
+  static constexpr const char* kFields[kPairFields] = {"fn_",      "penetration_", "stiffness_",
+                                                       "vn_",      "elastic_",     "dissipated_"};
+  auto pair = [&](const std::string& suffix) {
+    for (const char* f : kFields) names.push_back(f + suffix);
+  };
+  for (int w = 0; w < kWheels; ++w)
+    for (int k = 0; k < m.sleeves_ext; ++k) pair("w" + std::to_string(w + 1) + "_" + padded(k + 1, width));
+  for (int w = 0; w < kWheels; ++w)
+    for (int j = 0; j < m.sleeves_int; ++j)
+      pair("w" + std::to_string(w + 1) + "_i" + std::to_string(j + 1));
+  return names;
+}
+
+// ---- Recorder --------------------------------------------------------------------------
+
+Recorder::Recorder(const Model& m)
+    : m_(m),
+      force0_(kSummaryChannels),
+      pair0_(kSummaryChannels + m.sleeves_ext + m.sleeves_int),
+      row_(pair0_ + kPairFields * m.pairs(), 0.0),
+      pair_power_(m.pairs(), 0.0),
+      pair_dissipated_(m.pairs(), 0.0),
+      pair_contact_(m.pairs(), 0) {}
+
+void Recorder::fill_state(const Eigen::VectorXd& y) {
+  const int nq = m_.mechanism.coordinates();
+  row_[kPhiIn] = y[3 * Model::kInput + 2];
+  row_[kOmegaIn] = y[nq + 3 * Model::kInput + 2];
+  row_[kPhiOut] = y[3 * Model::kOutput + 2];
+  row_[kOmegaOut] = y[nq + 3 * Model::kOutput + 2];
+  row_[kEnergyKinetic] = kinetic_energy(m_, y);
+}
+
+void Recorder::fill_maxima() {
+  double pen_ext = 0.0, pen_int = 0.0, force_ext = 0.0, force_int = 0.0, elastic = 0.0;
+  const int n_ext = kWheels * m_.sleeves_ext;
+  for (int p = 0; p < m_.pairs(); ++p) {
+    double& pen = p < n_ext ? pen_ext : pen_int;
+    pen = std::max(pen, row_[pair_column(p, kPenetration)]);
+    elastic += row_[pair_column(p, kElastic)];
+  }
+  for (int k = 0; k < m_.sleeves_ext; ++k) force_ext = std::max(force_ext, row_[force0_ + k]);
+  for (int j = 0; j < m_.sleeves_int; ++j)
+    force_int = std::max(force_int, row_[force0_ + m_.sleeves_ext + j]);
+  row_[kPenetrationExtMax] = pen_ext;
+  row_[kPenetrationIntMax] = pen_int;
+  row_[kForceExtMax] = force_ext;
+  row_[kForceIntMax] = force_int;
+  row_[kEnergyElastic] = elastic;
+}
+
+void Recorder::start(const Eigen::VectorXd& y, const Evaluation& e) {
+  const Evaluation* stages[] = {&e};
+  const double weights[] = {1.0};
+  step(0.0, 0.0, y, stages, weights, e);
+}
+
+void Recorder::step(double t, double h, const Eigen::VectorXd& y,
+                    std::span<const Evaluation* const> stages, std::span<const double> weights,
+                    const Evaluation& end) {
+  row_[kTime] = t;
+  fill_state(y);
+  // Stage averages: torques, powers, forces, dissipated power.
+  double torque_in = 0.0, torque_out = 0.0, housing = 0.0, power_in = 0.0, power_out = 0.0,
+         power_dissipated = 0.0;
+  const int n_sleeves = m_.sleeves_ext + m_.sleeves_int;
+  for (int k = 0; k < n_sleeves; ++k) row_[force0_ + k] = 0.0;
+  for (int p = 0; p < m_.pairs(); ++p) {
+    row_[pair_column(p, kFn)] = 0.0;
+    row_[pair_column(p, kDissipated)] = 0.0;  // holds the power until the energy below
+  }
+  for (size_t i = 0; i < stages.size(); ++i) {
+    const double b = weights[i];
+    if (b == 0.0) continue;
+    const Evaluation& e = *stages[i];
+    torque_in += b * e.torque_in;
+    torque_out += b * e.torque_out;
+    housing += b * e.housing_moment;
+    power_in += b * e.power_in;
+    power_out += b * e.power_out;
+    power_dissipated += b * e.power_dissipated;
+    for (int k = 0; k < n_sleeves; ++k) row_[force0_ + k] += b * e.sleeve_force[k].norm();
+    for (int p = 0; p < m_.pairs(); ++p) {
+      if (e.force[p] == 0.0 && e.dissipation[p] == 0.0) continue;
+      row_[pair_column(p, kFn)] += b * e.force[p];
+      row_[pair_column(p, kDissipated)] += b * e.dissipation[p];
+    }
+  }
+  row_[kTorqueIn] = torque_in;
+  row_[kTorqueOut] = torque_out;
+  row_[kHousingMoment] = housing;
+  row_[kPowerIn] = power_in;
+  row_[kPowerOut] = power_out;
+  // Dissipated energy: trapezoid over the stage-averaged powers of consecutive steps (eq. 22).
+  row_[kEnergyDissipated] =
+      h == 0.0 ? 0.0 : row_[kEnergyDissipated] + 0.5 * (row_[kPowerDissipated] + power_dissipated) * h;
+  row_[kPowerDissipated] = power_dissipated;
+  // End-of-step values; a pair's dissipated energy restarts when its contact does.
+  for (int p = 0; p < m_.pairs(); ++p) {
+    double* c = &row_[pair_column(p, kFn)];
+    const double power = c[kDissipated];
+    c[kPenetration] = end.penetration[p];
+    c[kStiffness] = end.stiffness[p];
+    c[kVn] = end.normal_velocity[p];
+    c[kElastic] = end.elastic[p];
+    if (end.contact[p]) {
+      const double before = pair_contact_[p] ? pair_dissipated_[p] : 0.0;
+      pair_dissipated_[p] = before + 0.5 * (pair_power_[p] + power) * h;
+    } else {
+      pair_dissipated_[p] = 0.0;
+    }
+    c[kDissipated] = pair_dissipated_[p];
+    pair_power_[p] = power;
+    pair_contact_[p] = end.contact[p];
+  }
+  fill_maxima();
+}
+
+// ---- metrics ---------------------------------------------------------------------------
+
+void MetricsAccumulator::Statistic::add(double w, double x) {
+  if (weight == 0.0) min = max = x;
+  min = std::min(min, x), max = std::max(max, x);
+  weight += w;
+  const double delta = x - mean;
+  mean += w / weight * delta;
+  m2 += w * delta * (x - mean);
+  square += w * x * x;
+}
+
+MetricsAccumulator::MetricsAccumulator(const Model& m, const Recorder& r)
+    : m_(m), r_(r), window_begin_(m.options.metrics.window[0]),
+      window_end_(m.options.metrics.window[1]) {}
+
+void MetricsAccumulator::add(std::span<const double> row, double h, const Evaluation& end,
+                             double constraint_violation) {
+  constraint_violation_ = std::max(constraint_violation_, constraint_violation);
+  const double t = row[kTime];
+  if (t < window_begin_ || t > window_end_ || h == 0.0) return;
+  omega_in_.add(h, row[kOmegaIn]);
+  omega_out_.add(h, row[kOmegaOut]);
+  torque_out_.add(h, row[kTorqueOut]);
+  torque_in_.add(h, row[kTorqueIn]);
+  power_in_.add(h, row[kPowerIn]);
+  power_out_.add(h, row[kPowerOut]);
+  housing_.add(h, row[kHousingMoment]);
+  for (int p = 0; p < m_.pairs(); ++p) {
+    peak_elastic_ = std::max(peak_elastic_, row[r_.pair_column(p, kElastic)]);
+    peak_dissipated_ = std::max(peak_dissipated_, row[r_.pair_column(p, kDissipated)]);
+    if (!end.contact[p]) continue;
+    const double k = end.stiffness[p];
+    if (contacts_ == 0) stiffness_min_ = stiffness_max_ = k;
+    stiffness_min_ = std::min(stiffness_min_, k), stiffness_max_ = std::max(stiffness_max_, k);
+    ++contacts_;
+    bounded_ += end.bounded[p];
+  }
+  peak_force_ext_ = std::max(peak_force_ext_, row[kForceExtMax]);
+  peak_force_int_ = std::max(peak_force_int_, row[kForceIntMax]);
+  peak_penetration_ext_ = std::max(peak_penetration_ext_, row[kPenetrationExtMax]);
+  peak_penetration_int_ = std::max(peak_penetration_int_, row[kPenetrationIntMax]);
+  if (rows_ == 0) {
+    first_kinetic_ = row[kEnergyKinetic];
+    first_elastic_ = row[kEnergyElastic];
+  } else {
+    const double dt = t - last_t_;
+    work_in_ += 0.5 * (last_power_in_ + row[kPowerIn]) * dt;
+    work_out_ += 0.5 * (last_power_out_ + row[kPowerOut]) * dt;
+    dissipated_ += 0.5 * (last_power_dissipated_ + row[kPowerDissipated]) * dt;
+  }
+  ++rows_;
+  last_t_ = t;
+  last_power_in_ = row[kPowerIn];
+  last_power_out_ = row[kPowerOut];
+  last_power_dissipated_ = row[kPowerDissipated];
+  last_kinetic_ = row[kEnergyKinetic];
+  last_elastic_ = row[kEnergyElastic];
+}
+
+std::vector<std::optional<double>> MetricsAccumulator::finish(bool converged, double end_time,
+                                                              long steps,
+                                                              long rejected_steps) const {
+  using Opt = std::optional<double>;
+  const bool any = rows_ > 0;
+  auto when = [&](bool defined, double v) { return defined ? Opt(v) : Opt(); };
+  auto ratio = [&](double num, double den) { return when(any && den != 0.0, num / den); };
+  const Statistic& to = torque_out_;
+  const Statistic& ti = torque_in_;
+  const double balance = work_in_ - work_out_ - dissipated_ - (last_kinetic_ - first_kinetic_) -
+                         (last_elastic_ - first_elastic_);
+  return {
+      Opt(converged ? 1.0 : 0.0),
+      Opt(end_time),
+      ratio(omega_out_.mean, omega_in_.mean),
+      when(any, to.mean),
+      when(any, std::sqrt(to.m2 / to.weight)),
+      when(any, to.min),
+      when(any, to.max),
+      when(any, to.max - to.min),
+      when(any, std::sqrt(to.square / to.weight)),
+      when(any, ti.mean),
+      when(any, std::sqrt(ti.m2 / ti.weight)),
+      when(any, ti.max - ti.min),
+      ratio(power_out_.mean, power_in_.mean),
+      when(any, housing_.mean),
+      when(any, peak_elastic_),
+      when(any, peak_dissipated_),
+      when(any && work_in_ != 0.0, std::abs(balance) / std::abs(work_in_)),
+      when(any, peak_force_ext_),
+      when(any, peak_force_int_),
+      when(any, peak_penetration_ext_),
+      when(any, peak_penetration_int_),
+      when(contacts_ > 0, stiffness_min_),
+      when(contacts_ > 0, stiffness_max_),
+      when(contacts_ > 0, static_cast<double>(bounded_) / static_cast<double>(contacts_)),
+      Opt(constraint_violation_),
+      Opt(static_cast<double>(steps)),
+      Opt(static_cast<double>(rejected_steps)),
+  };
+}
+
+}  // namespace cyclo

@@ -1,0 +1,110 @@
+// What a run records (MODEL.md §6-7): one row of doubles per step, and the metrics over the
+// steady-state window, accumulated from every step (never from decimated rows).
+//
+// Design note. A step's row mixes two kinds of value: forces, torques, powers and
+// dissipation are the tableau's b-weighted average of its stage values (what the update
+// actually used, so the recorded torques satisfy the momentum balance); positions,
+// velocities, penetrations, stiffness, v_n and elastic energies are those at the end of the
+// step (the evaluation at the new state, which is also the next step's first stage). The
+// row is assembled in place in preallocated storage, since it is built and hashed at every
+// step. The channel table, with units, is in engine/simulate.h.
+#pragma once
+
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace cyclo {
+
+struct Model;
+struct Evaluation;
+
+// Row layout: the summary channels, then force_ext_01.., force_int_1.., then six values
+// per contact pair in the pair order of Model (external w1, external w2, internal w1,
+// internal w2).
+enum Channel : int {
+  kTime,
+  kPhiIn,
+  kOmegaIn,
+  kPhiOut,
+  kOmegaOut,
+  kTorqueIn,
+  kTorqueOut,
+  kHousingMoment,
+  kPowerIn,
+  kPowerOut,
+  kPowerDissipated,
+  kEnergyElastic,
+  kEnergyDissipated,
+  kEnergyKinetic,
+  kPenetrationExtMax,
+  kPenetrationIntMax,
+  kForceExtMax,
+  kForceIntMax,
+  kSummaryChannels
+};
+enum PairField : int { kFn, kPenetration, kStiffness, kVn, kElastic, kDissipated, kPairFields };
+
+class Recorder {
+ public:
+  explicit Recorder(const Model& m);
+
+  // The row at t = 0, from the evaluation at the initial state.
+  void start(const Eigen::VectorXd& y, const Evaluation& at_start);
+  // The row of an accepted step of length h [s] ending at t with state y: stage
+  // evaluations with their weights b, and the evaluation at the new state.
+  void step(double t, double h, const Eigen::VectorXd& y, std::span<const Evaluation* const> stages,
+            std::span<const double> weights, const Evaluation& at_end);
+
+  std::span<const double> row() const { return row_; }
+  int pair_column(int pair, PairField f) const { return pair0_ + kPairFields * pair + f; }
+
+ private:
+  void fill_state(const Eigen::VectorXd& y);
+  void fill_maxima();
+
+  const Model& m_;
+  int force0_ = 0, pair0_ = 0;     // first force_ext and first pair column
+  std::vector<double> row_;        // (channels)
+  std::vector<double> pair_power_;        // (pairs) last step's dissipated power [W]
+  std::vector<double> pair_dissipated_;   // (pairs) energy of the current contact [J]
+  std::vector<char> pair_contact_;        // (pairs) in contact at the last row
+};
+
+// The metrics of metric_names() (engine/simulate.h), accumulated row by row.
+class MetricsAccumulator {
+ public:
+  MetricsAccumulator(const Model& m, const Recorder& r);
+  // A row of a step of length h (0 for the row at t = 0) and the evaluation at its state.
+  void add(std::span<const double> row, double h, const Evaluation& at_end,
+           double constraint_violation);
+  std::vector<std::optional<double>> finish(bool converged, double end_time, long steps,
+                                            long rejected_steps) const;
+
+ private:
+  // Weighted mean and variance (West's update), extremes and mean square.
+  struct Statistic {
+    double weight = 0.0, mean = 0.0, m2 = 0.0, square = 0.0;
+    double min = 0.0, max = 0.0;
+    void add(double w, double x);
+  };
+  const Model& m_;
+  const Recorder& r_;
+  double window_begin_, window_end_;
+  Statistic omega_in_, omega_out_, torque_out_, torque_in_, power_in_, power_out_, housing_;
+  int rows_ = 0;  // in the window
+  double peak_elastic_ = 0.0, peak_dissipated_ = 0.0, peak_force_ext_ = 0.0,
+         peak_force_int_ = 0.0, peak_penetration_ext_ = 0.0, peak_penetration_int_ = 0.0;
+  double stiffness_min_ = 0.0, stiffness_max_ = 0.0;
+  long contacts_ = 0, bounded_ = 0;
+  // Trapezoid integrals of the recorded powers over the window [J].
+  double work_in_ = 0.0, work_out_ = 0.0, dissipated_ = 0.0;
+  double last_t_ = 0.0, last_power_in_ = 0.0, last_power_out_ = 0.0, last_power_dissipated_ = 0.0;
+  double first_kinetic_ = 0.0, first_elastic_ = 0.0, last_kinetic_ = 0.0, last_elastic_ = 0.0;
+  double constraint_violation_ = 0.0;  // over the whole run
+};
+
+}  // namespace cyclo

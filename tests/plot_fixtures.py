@@ -1,0 +1,172 @@
+"""Synthetic inputs for tests/test_plot.py: a cyclo-schema results database built with the
+CREATE statements read from db/results.cpp (so a schema change cannot silently diverge),
+a `cyclo simulate` directory and a `cyclo profile` CSV, all with known values."""
+import hashlib
+import json
+import math
+import os
+import re
+import sqlite3
+
+import numpy as np
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+F_IN = 500 / 60  # input speed [Hz] of the synthetic runs
+MESH_AMPLITUDE = 1.5  # [N m] of the output torque ripple at z_k f_in
+STEPS = [1e-4, 1e-3, 1e-2, 1e-1, 1.0]  # profile.fd_step values
+DAMPINGS = [200, 300]  # contact.damping values
+METRICS = ["converged", "convergence_time", "torque_out_p2p", "torque_out_mean"]
+
+
+def _source(path):
+    with open(os.path.join(ROOT, path)) as f:
+        return f.read()
+
+
+def schema_sql():
+    m = re.search(r'kSchemaSql = R"sql\((.*?)\)sql"', _source("db/results.cpp"), re.S)
+    assert m, "kSchemaSql not found in db/results.cpp"
+    return m.group(1)
+
+
+def schema_ids():
+    app = re.search(r"kApplicationId = (0x[0-9a-fA-F]+)", _source("db/results.cpp"))
+    version = re.search(r"kSchemaVersion = (\d+)", _source("db/results.h"))
+    return int(app.group(1), 16), int(version.group(1))
+
+
+def view_sql(study, swept, metrics):
+    """The view db/results.cpp view_sql() creates."""
+    cols = ["sj.idx AS idx", "sj.job AS job", "j.status AS status"]
+    cols += [f"(SELECT value FROM parameters WHERE job = sj.job AND key = '{k}') AS "
+             f"\"{k.replace('.', '_')}\"" for k in swept]
+    cols += [f"(SELECT value FROM metrics WHERE job = sj.job AND name = '{m}') AS \"{m}\""
+             for m in metrics]
+    return (f'CREATE VIEW "v_{study}" AS SELECT\n  ' + ",\n  ".join(cols) +
+            f"\nFROM study_jobs sj JOIN jobs j ON j.id = sj.job\nWHERE sj.study = '{study}'")
+
+
+def job_id(name):
+    return hashlib.sha256(name.encode()).hexdigest()
+
+
+def empty_db(path):
+    app, version = schema_ids()
+    con = sqlite3.connect(path)
+    con.executescript(schema_sql())
+    con.execute(f"PRAGMA application_id = {app}")
+    con.execute(f"PRAGMA user_version = {version}")
+    con.execute("INSERT INTO provenance VALUES ('p1', '0.1', 'abc', 0, 'g++', '-O2', 'Release', "
+                "'3.4', '3.40', '0.7', 'host', 1)")
+    con.commit()
+    return con
+
+
+def add_study(con, name, swept, jobs):
+    """jobs: list of (id, params dict, status, metrics dict, case dict)."""
+    con.execute("INSERT INTO studies VALUES (?, '', '', '[]', '', '', ?, ?, '2024-01-01T00:00:00Z')",
+                (name, json.dumps(swept), json.dumps(METRICS)))
+    for idx, (jid, params, status, metrics, case) in enumerate(jobs):
+        con.execute("INSERT OR IGNORE INTO jobs (id, case_json, status, provenance_id) "
+                    "VALUES (?, ?, ?, ?)", (jid, json.dumps(case), status,
+                                            None if status == "pending" else "p1"))
+        con.executemany("INSERT OR IGNORE INTO parameters VALUES (?, ?, ?)",
+                        [(jid, k, v) for k, v in params.items()])
+        con.executemany("INSERT OR IGNORE INTO metrics VALUES (?, ?, ?)",
+                        [(jid, k, v) for k, v in metrics.items()])
+        con.execute("INSERT INTO study_jobs VALUES (?, ?, ?)", (name, idx, jid))
+    con.execute(view_sql(name, swept, METRICS))
+
+
+def p2p(h, c):
+    return 2 + math.log10(h) + c / 100
+
+
+def case_of(h, c):
+    return {"gearbox": {"sleeves": 16}, "profile": {"fd_step": h}, "contact": {"damping": c},
+            "drive": {"speed_rpm": 500}, "metrics": {"window": [0.25, 0.5]}}
+
+
+def series(seed, rows=5001, t_end=0.5):
+    """Columns and rows of a run: torque_out = 22 + ripple at the mesh frequency + noise."""
+    rng = np.random.default_rng(seed)
+    t = np.linspace(0, t_end, rows)
+    ramp = np.minimum(t / 0.2, 1)
+    omega = 2 * np.pi * F_IN * np.where(t < 0.2, ramp, 1)
+    mesh = np.sin(2 * np.pi * 16 * F_IN * t)
+    cols = {"t": t, "phi_in": np.cumsum(omega) * (t[1] - t[0]), "omega_in": omega,
+            "torque_out": 22 + MESH_AMPLITUDE * mesh + 0.2 * rng.standard_normal(rows),
+            "torque_in": 1.5 + 0.1 * rng.standard_normal(rows),
+            "penetration_ext_max": 2e-6 * (1 + 0.1 * mesh)}
+    for k in range(1, 17):
+        cols[f"force_ext_{k:02d}"] = np.maximum(0, 300 * np.sin(2 * np.pi * F_IN * t + k))
+    for k in range(1, 17):
+        cols[f"fn_w1_{k:02d}"] = cols[f"force_ext_{k:02d}"] / 2
+    return list(cols), np.column_stack(list(cols.values()))
+
+
+def study_db(path):
+    """Study h_sensitivity (fd_step x damping, one diverged and one failed job, two with a
+    time series), study idle (pending jobs only). Returns {name: job id}."""
+    con = empty_db(path)
+    jobs, ids = [], {}
+    for h in STEPS:
+        for c in DAMPINGS:
+            jid = job_id(f"h={h},C={c}")
+            ids[(h, c)] = jid
+            status = "diverged" if (h, c) == (1e-4, 300) else "failed" if (h, c) == (1.0, 200) \
+                else "done"
+            metrics = {"converged": 1.0, "convergence_time": 0.5, "torque_out_p2p": p2p(h, c),
+                       "torque_out_mean": 22.0}
+            if status == "diverged":
+                metrics.update(converged=0.0, convergence_time=0.12, torque_out_p2p=None)
+            if status == "failed":
+                metrics = {}
+            jobs.append((jid, {"profile.fd_step": h, "contact.damping": c}, status, metrics,
+                         case_of(h, c)))
+    add_study(con, "h_sensitivity", ["profile.fd_step", "contact.damping"], jobs)
+    for seed, key in enumerate([(1e-2, 200), (1e-2, 300)]):
+        columns, rows = series(seed)
+        con.execute("INSERT INTO timeseries VALUES (?, 10, ?, ?)",
+                    (ids[key], json.dumps(columns), rows.astype("<f8").tobytes()))
+    idle = [(job_id(f"idle{i}"), {"load.torque": 10 * i}, "pending", {}, {}) for i in (1, 2)]
+    add_study(con, "idle", ["load.torque"], idle)
+    con.commit()
+    con.close()
+    return ids
+
+
+def simulate_dir(path):
+    os.makedirs(path, exist_ok=True)
+    columns, rows = series(7)
+    np.savetxt(os.path.join(path, "timeseries.csv"), rows, delimiter=",", fmt="%.10g",
+               header=",".join(columns), comments="")
+    with open(os.path.join(path, "metrics.json"), "w") as f:
+        json.dump({"metrics": {}, "termination": "completed", "case": case_of(1e-2, 300)}, f)
+
+
+def profile_points(n, e=0.0028, z_k=16, m=0.7, q=0.006):
+    """Eq. 1 at n parametric points with its signed curvature radius (negative = concave)."""
+    z_s, r_p = z_k - 1, e * z_k / m
+
+    def xy(t):
+        g = np.arctan(np.sin(z_s * t) / (1 / m + np.cos(z_s * t)))
+        return (r_p * np.cos(t) + e * np.cos(z_k * t) - q * np.cos(t + g),
+                r_p * np.sin(t) + e * np.sin(z_k * t) - q * np.sin(t + g))
+
+    t = 2 * np.pi * np.arange(n) / n
+    h = 1e-4
+    (x, y), (xp, yp), (xm, ym) = xy(t), xy(t + h), xy(t - h)
+    dx, dy = (xp - xm) / (2 * h), (yp - ym) / (2 * h)
+    ddx, ddy = (xp - 2 * x + xm) / h ** 2, (yp - 2 * y + ym) / h ** 2
+    r_exact = (dx ** 2 + dy ** 2) ** 1.5 / (dx * ddy - dy * ddx)
+    return t, x, y, r_exact
+
+
+def profile_csv(path, n=600):
+    t, x, y, r_exact = profile_points(n)
+    r = np.clip(r_exact, -1, 1)
+    s = np.concatenate([[0], np.cumsum(np.hypot(np.diff(x), np.diff(y)))])
+    rows = np.column_stack([np.arange(n), t, x, y, s, r, r_exact])
+    np.savetxt(path, rows, delimiter=",", fmt="%.12g", header="i,t,x,y,s,R,R_exact",
+               comments="")

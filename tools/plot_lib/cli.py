@@ -1,0 +1,171 @@
+"""The command line of tools/plot: one subcommand per plot kind."""
+import argparse
+import sqlite3
+import sys
+
+from .source import PlotError
+
+DESCRIPTION = """\
+The paper's figures from a cyclo results database (cyclo run) or a `cyclo simulate`
+output directory. Writes a PNG, or an SVG when the -o name ends in .svg. Exit 0 when the
+figure was written, 2 on bad input (a one-line message on stderr)."""
+
+EXAMPLES = {
+    "timeseries": """\
+examples:
+  tools/plot timeseries --dir out/paper --channels torque_out -o torque.png
+  tools/plot timeseries --db results.db --job 3fa2 9c01 --channels torque_out --window 0.30 0.32 -o fig13.png
+  tools/plot timeseries --dir out/paper --channels 'elastic_w1_??' -o fig14.png   (glob patterns)
+
+Channels of one unit share an axis; each further unit gets a panel below. Lines of several
+runs are labelled by the swept values that tell them apart. With --window T0 T1 the figure
+has the full run on the left (the window shaded) and the enlarged detail on the right, as
+the paper's figure pairs; --window-only draws just the detail. Long series are decimated
+to each pixel column's minimum and maximum, so peaks are kept.""",
+    "sweep": """\
+examples:
+  tools/plot sweep --db results.db --study h_sensitivity --x profile.fd_step --y torque_out_p2p -o h.png
+  tools/plot sweep --db results.db --study grid --x profile.points --y convergence_time --by contact.damping -o n.png
+
+A line per value of --by joins the mean of the done jobs at each x. Diverged jobs are
+crosses (x), failed ones plus signs (+), at their metric value, or at the bottom edge when
+it is undefined; --omit-failed leaves them out with a note. The x axis is logarithmic when
+the values are positive and span more than 1.5 decades (--logx / --no-logx to force).""",
+    "heatmap": """\
+example:
+  tools/plot heatmap --db results.db --study grid --x profile.points --y contact.damping --z torque_out_p2p -o grid.png
+
+One cell per pair of values (evenly spaced, labelled with the values), the mean of the done
+jobs there; grey = no value, a red cross = diverged (x) or failed (+) with no done job.""",
+    "profile": """\
+example:
+  tools/cyclo profile studies/cases/paper.yaml --set profile.points=600 -o profile.csv
+  tools/plot profile --csv profile.csv -o fig1.png
+
+The wheel in its own frame, points coloured by the curvature radius R (column R, the
+case's method, bounded; --exact: R_exact). --color signed (default): R on a diverging map
+with a symmetric-log scale, red concave, blue convex, deep = flat, so the colour flips at
+each inflection point; --color log: log10 |R|, sequential, sign not shown. The 16 sleeves
+(radius q) are drawn at the conjugate position of input angle 0 (wheel centre at (e, 0),
+wheel frame rotated by -pi/15), transformed into the wheel frame. A right-hand panel
+enlarges the pit at sleeve 01 (--no-detail for the whole profile only).""",
+    "spectrum": """\
+examples:
+  tools/plot spectrum --db results.db --job 3fa2 -o spectrum.png
+  tools/plot spectrum --dir out/paper --window 0.25 0.5 --logy -o spectrum.png
+
+Amplitude spectrum (numpy rfft, single-sided, a sinusoid of amplitude A shows A) of the
+channel over the steady-state window (--window, else the case's metrics.window), resampled
+to a uniform grid, mean removed, Hann window. Dashed lines: the mesh frequency z_k f_in
+(z_k sleeves, f_in = mean omega_in / 2 pi over the window) and its harmonics.""",
+}
+
+
+def _common(p):
+    p.add_argument("-o", "--output", required=True, metavar="FILE",
+                   help="the figure: FILE.png or FILE.svg")
+    p.add_argument("--size", nargs=2, type=float, default=(8.0, 4.5), metavar=("W", "H"),
+                   help="figure size in inches (default 8 4.5)")
+    p.add_argument("--dpi", type=int, default=100, help="pixels per inch (default 100)")
+    p.add_argument("--title", help="a title over the figure")
+
+
+def _run_options(p):
+    p.add_argument("--db", metavar="DATABASE", help="a cyclo results database")
+    p.add_argument("--job", nargs="+", metavar="ID",
+                   help="job ids (any unique prefix) in --db; they need a stored time series")
+    p.add_argument("--dir", nargs="+", metavar="DIR", help="output directories of cyclo simulate")
+
+
+def _study_options(p):
+    p.add_argument("--db", required=True, metavar="DATABASE", help="a cyclo results database")
+    p.add_argument("--study", required=True, metavar="NAME", help="the study's name")
+    p.add_argument("--where", action="append", metavar="KEY=VALUE",
+                   help="keep only the jobs with this swept value (repeatable)")
+
+
+def _window(p, text):
+    p.add_argument("--window", nargs=2, type=float, metavar=("T0", "T1"), help=text)
+
+
+def _subparser(sub, name, help_text):
+    return sub.add_parser(name, help=help_text, description=help_text, epilog=EXAMPLES[name],
+                          formatter_class=argparse.RawDescriptionHelpFormatter)
+
+
+def build_parser():
+    parser = argparse.ArgumentParser(prog="tools/plot", description=DESCRIPTION,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = parser.add_subparsers(dest="kind", required=True, metavar="KIND")
+
+    p = _subparser(sub, "timeseries", "channels of one or several runs against time")
+    _run_options(p)
+    p.add_argument("--channels", required=True, metavar="LIST",
+                   help="comma-separated channel names or glob patterns, e.g. torque_out,torque_in")
+    _window(p, "also draw the enlarged detail T0..T1 [s]")
+    p.add_argument("--window-only", action="store_true", help="draw only the --window detail")
+    p.set_defaults(func=lambda a: _kind("series_plots").timeseries(a))
+
+    p = _subparser(sub, "sweep", "a metric against a swept parameter, a line per value of --by")
+    _study_options(p)
+    p.add_argument("--x", required=True, metavar="KEY", help="swept parameter, e.g. profile.points")
+    p.add_argument("--y", required=True, metavar="METRIC", help="metric, e.g. torque_out_p2p")
+    p.add_argument("--by", metavar="KEY", help="a second swept parameter: one line per value")
+    p.add_argument("--logx", action=argparse.BooleanOptionalAction, default=None,
+                   help="logarithmic x axis (default: when positive values span > 1.5 decades)")
+    p.add_argument("--logy", action="store_true", help="logarithmic y axis")
+    p.add_argument("--omit-failed", action="store_true",
+                   help="leave out diverged and failed jobs (a note counts them)")
+    p.set_defaults(func=lambda a: _kind("study_plots").sweep(a))
+
+    p = _subparser(sub, "heatmap", "a metric over two swept parameters")
+    _study_options(p)
+    p.add_argument("--x", required=True, metavar="KEY", help="swept parameter along x")
+    p.add_argument("--y", required=True, metavar="KEY", help="swept parameter along y")
+    p.add_argument("--z", required=True, metavar="METRIC", help="metric, the colour")
+    p.add_argument("--logz", action="store_true", help="logarithmic colour scale")
+    p.set_defaults(func=lambda a: _kind("study_plots").heatmap(a))
+
+    p = _subparser(sub, "profile", "the discretized wheel profile and the sleeves (Fig. 1)")
+    p.add_argument("--csv", required=True, metavar="FILE", help="output of cyclo profile -o FILE")
+    p.add_argument("--color", choices=("signed", "log"), default="signed",
+                   help="signed R on a diverging map (default), or log10 |R|")
+    p.add_argument("--exact", action="store_true", help="colour by R_exact instead of R")
+    p.add_argument("--detail", action=argparse.BooleanOptionalAction, default=True,
+                   help="a panel enlarging the pit at sleeve 01 (default on)")
+    p.add_argument("--eccentricity", type=float, default=0.0028, metavar="E", help="e [m]")
+    p.add_argument("--pitch-radius", type=float, default=0.064, metavar="R", help="R_p [m]")
+    p.add_argument("--sleeve-radius", type=float, default=0.006, metavar="Q", help="q [m]")
+    p.add_argument("--sleeves", type=int, default=16, metavar="Z", help="z_k")
+    p.set_defaults(func=lambda a: _kind("profile_plot").profile(a))
+
+    p = _subparser(sub, "spectrum", "amplitude spectrum of the output torque of one run")
+    _run_options(p)
+    p.add_argument("--channel", default="torque_out", help="the channel (default torque_out)")
+    _window(p, "the steady-state window [s] (default: the case's metrics.window)")
+    p.add_argument("--fmax", type=float, metavar="HZ",
+                   help="upper frequency (default: 8.5 mesh frequencies, at most Nyquist)")
+    p.add_argument("--logy", action="store_true", help="logarithmic amplitude axis")
+    p.set_defaults(func=lambda a: _kind("series_plots").spectrum(a))
+
+    for p in sub.choices.values():
+        _common(p)
+    return parser
+
+
+def _kind(module):
+    """Imports a kind's module (and matplotlib) only when it runs: --help stays fast."""
+    import importlib
+    return importlib.import_module(f"{__package__}.{module}")
+
+
+def main(argv=None):
+    args = build_parser().parse_args(argv)
+    try:
+        from .draw import check_output
+        check_output(args.output)
+        args.func(args)
+    except (PlotError, sqlite3.Error, OSError) as e:  # bad input or environment, not a bug
+        print(f"plot: error: {e}", file=sys.stderr)
+        return 2
+    return 0

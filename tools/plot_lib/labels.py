@@ -1,0 +1,197 @@
+"""Names and units of channels, swept parameters and metrics, in the paper's words
+(channel table in engine/simulate.h, keys in studies/cases/paper.yaml, MODEL.md §6-7)."""
+import re
+from dataclasses import dataclass
+
+STIFFNESS = "N/m$^{1.5}$"
+
+# channel -> (quantity, unit)
+CHANNELS = {
+    "t": ("Time", "s"),
+    "phi_in": ("Input shaft angle", "rad"),
+    "omega_in": ("Input shaft speed", "rad/s"),
+    "phi_out": ("Output shaft angle", "rad"),
+    "omega_out": ("Output shaft speed", "rad/s"),
+    "torque_in": ("Input torque", "N m"),
+    "torque_out": ("Output torque", "N m"),
+    "housing_moment": ("Housing moment", "N m"),
+    "power_in": ("Input power", "W"),
+    "power_out": ("Output power", "W"),
+    "power_dissipated": ("Dissipated power", "W"),
+    "energy_elastic": ("Contact elastic energy", "J"),
+    "energy_dissipated": ("Dissipated energy", "J"),
+    "energy_kinetic": ("Kinetic energy", "J"),
+    "penetration_ext_max": ("Penetration, external sleeves (largest)", "m"),
+    "penetration_int_max": ("Penetration, internal sleeves (largest)", "m"),
+    "force_ext_max": ("Force on the external sleeves (largest)", "N"),
+    "force_int_max": ("Force on the internal sleeves (largest)", "N"),
+}
+
+# per-pair channel field -> (quantity, unit)
+PAIR_FIELDS = {
+    "fn": ("Normal force", "N"),
+    "penetration": ("Penetration", "m"),
+    "stiffness": ("Contact stiffness", STIFFNESS),
+    "vn": ("Relative velocity of the contact points", "m/s"),
+    "elastic": ("Contact elastic energy", "J"),
+    "dissipated": ("Dissipated energy", "J"),
+}
+
+# unit -> the quantity that names an axis shared by several channels
+UNIT_QUANTITY = {"N m": "Torque", "N": "Force", "m": "Penetration", "J": "Energy", "W": "Power",
+                 "rad": "Angle", "rad/s": "Angular speed", "m/s": "Relative velocity",
+                 STIFFNESS: "Contact stiffness", "s": "Time"}
+
+# swept key -> (name, symbol for legends, unit)
+PARAMETERS = {
+    "profile.points": ("Number of profile points N", "N", ""),
+    "profile.fd_step": ("Derivative increment h", "h", "rad"),
+    "profile.bisection_tol": ("Bisection tolerance", "tol", "rad"),
+    "profile.discretization": ("Discretization", "", ""),
+    "profile.curvature": ("Curvature method", "", ""),
+    "profile.fd_precision": ("Derivative precision", "", ""),
+    "contact.law": ("Contact law", "", ""),
+    "contact.exponent": ("Force exponent p", "p", ""),
+    "contact.damping": ("Contact damping C", "C", "N s/m"),
+    "contact.damping_depth": ("Damping depth d_max", "d_max", "m"),
+    "contact.restitution": ("Coefficient of restitution", "e", ""),
+    "contact.friction.mu": ("Friction coefficient", "mu", ""),
+    "stiffness.model": ("Stiffness model", "", ""),
+    "stiffness.r_max": ("Bound on the curvature radius R_max", "R_max", "m"),
+    "stiffness.k_min": ("Lower stiffness bound K_min", "K_min", STIFFNESS),
+    "stiffness.k_max": ("Upper stiffness bound K_max", "K_max", STIFFNESS),
+    "stiffness.constant": ("Constant contact stiffness", "K", STIFFNESS),
+    "drive.speed_rpm": ("Input speed", "n", "rpm"),
+    "drive.ramp_time": ("Ramp time", "t_ramp", "s"),
+    "load.torque": ("Load torque", "T", "N m"),
+    "solver.integrator": ("Integrator", "", ""),
+    "solver.dt": ("Time step", "dt", "s"),
+    "solver.rtol": ("Relative tolerance", "rtol", ""),
+    "gearbox.eccentricity": ("Eccentricity e", "e", "m"),
+    "gearbox.backlash.equidistant": ("Equidistant modification dq", "dq", "m"),
+    "gearbox.backlash.offset": ("Offset modification dRp", "dRp", "m"),
+}
+
+# metric -> (name, unit)
+METRICS = {
+    "converged": ("Converged (1 = yes)", ""),
+    "convergence_time": ("Convergence time", "s"),
+    "speed_ratio": ("Speed ratio", ""),
+    "torque_out_mean": ("Output torque, mean", "N m"),
+    "torque_out_std": ("Output torque, standard deviation", "N m"),
+    "torque_out_min": ("Output torque, minimum", "N m"),
+    "torque_out_max": ("Output torque, maximum", "N m"),
+    "torque_out_p2p": ("Output torque, peak to peak", "N m"),
+    "torque_out_rms": ("Output torque, RMS", "N m"),
+    "torque_in_mean": ("Input torque, mean", "N m"),
+    "torque_in_std": ("Input torque, standard deviation", "N m"),
+    "torque_in_p2p": ("Input torque, peak to peak", "N m"),
+    "efficiency": ("Efficiency", ""),
+    "housing_moment_mean": ("Housing moment, mean", "N m"),
+    "energy_elastic_peak": ("Contact elastic energy, peak", "J"),
+    "energy_dissipated_peak": ("Dissipated energy per contact, peak", "J"),
+    "energy_balance_error": ("Energy balance error (share of input work)", ""),
+    "force_ext_peak": ("Force on the external sleeves, peak", "N"),
+    "force_int_peak": ("Force on the internal sleeves, peak", "N"),
+    "penetration_ext_peak": ("Penetration, external sleeves, peak", "m"),
+    "penetration_int_peak": ("Penetration, internal sleeves, peak", "m"),
+    "stiffness_min": ("Contact stiffness, minimum", STIFFNESS),
+    "stiffness_max": ("Contact stiffness, maximum", STIFFNESS),
+    "radius_bounded_share": ("Share of contacts with bounded R", ""),
+    "constraint_violation_max": ("Largest constraint violation", ""),
+    "steps": ("Steps", ""),
+    "rejected_steps": ("Rejected steps", ""),
+}
+
+_PAIR = re.compile(r"(fn|penetration|stiffness|vn|elastic|dissipated)_w(\d)_(i?)(\d+)$")
+_SLEEVE = re.compile(r"force_(ext|int)_(\d+)$")
+
+
+@dataclass
+class ChannelLabel:
+    quantity: str  # "Normal force"
+    detail: str  # "wheel 1, external sleeve 03" or ""
+    unit: str
+
+    def name(self):
+        return self.quantity + (f", {self.detail}" if self.detail else "")
+
+    def full(self):
+        return with_unit(self.name(), self.unit)
+
+
+def with_unit(text, unit):
+    return f"{text} [{unit}]" if unit else text
+
+
+def channel_label(name):
+    if name in CHANNELS:
+        quantity, unit = CHANNELS[name]
+        return ChannelLabel(quantity, "", unit)
+    m = _PAIR.match(name)
+    if m:
+        field, wheel, internal, k = m.groups()
+        quantity, unit = PAIR_FIELDS[field]
+        sleeve = "internal" if internal else "external"
+        return ChannelLabel(quantity, f"wheel {wheel}, {sleeve} sleeve {k}", unit)
+    m = _SLEEVE.match(name)
+    if m:
+        sleeve = "external" if m.group(1) == "ext" else "internal"
+        return ChannelLabel(f"Force on {sleeve} sleeve {m.group(2)}", "", "N")
+    return ChannelLabel(name, "", "")
+
+
+def axis_label(names):
+    """The y label of an axis showing these channels (all of one unit)."""
+    labels = [channel_label(n) for n in names]
+    if len(labels) == 1:
+        return labels[0].full()
+    quantities = {lb.quantity for lb in labels}
+    quantity = quantities.pop() if len(quantities) == 1 else UNIT_QUANTITY.get(
+        labels[0].unit, "Value")
+    return with_unit(quantity, labels[0].unit)
+
+
+def parameter_label(key):
+    name, _, unit = PARAMETERS.get(key, (key, "", ""))
+    return with_unit(name, unit)
+
+
+def parameter_value(key, value):
+    """'C = 300 N s/m' for a legend."""
+    name, symbol, unit = PARAMETERS.get(key, (key, key, ""))
+    text = f"{value:g}" if isinstance(value, (int, float)) else str(value)
+    return f"{symbol or key} = {text}" + (f" {unit}" if unit else "")
+
+
+def metric_label(name):
+    return with_unit(*METRICS.get(name, (name, "")))
+
+
+_NUMBERED = re.compile(r"(.*_)(i?)(\d+)$")
+
+
+def compress_names(names):
+    """['fn_w1_01', ..., 'fn_w1_16'] -> ['fn_w1_01..16']: runs of numbered names shortened."""
+    out, run = [], None  # run: (prefix, marker, first, last, width)
+    for name in names:
+        m = _NUMBERED.match(name)
+        if m and run and run[:2] == (m.group(1), m.group(2)) and int(m.group(3)) == run[3] + 1:
+            run = (*run[:3], int(m.group(3)), run[4])
+            continue
+        if run:
+            out.append(_run_text(run))
+            run = None
+        if m:
+            run = (m.group(1), m.group(2), int(m.group(3)), int(m.group(3)), len(m.group(3)))
+        else:
+            out.append(name)
+    if run:
+        out.append(_run_text(run))
+    return out
+
+
+def _run_text(run):
+    prefix, marker, first, last, width = run
+    head = f"{prefix}{marker}{first:0{width}d}"
+    return head if first == last else f"{head}..{marker}{last:0{width}d}"

@@ -1,0 +1,192 @@
+"""Plot kinds of recorded runs: timeseries (channels against time, optionally with an
+enlarged detail) and spectrum (amplitude spectrum of one channel)."""
+import math
+
+import numpy as np
+
+from . import draw
+from .labels import axis_label, channel_label, parameter_value, with_unit
+from .source import Database, PlotError, open_dir
+
+
+def load_runs(args, single=False):
+    """The runs named by --db/--job and --dir, labelled for legends."""
+    jobs, dirs = args.job or [], args.dir or []
+    if jobs and not args.db:
+        raise PlotError("--job needs --db DATABASE")
+    if args.db and not jobs:
+        raise PlotError("--db needs --job ID (a unique prefix of a job id will do)")
+    if not jobs and not dirs:
+        raise PlotError("name a run: --db DATABASE --job ID, or --dir DIR (of cyclo simulate)")
+    if single and len(jobs) + len(dirs) > 1:
+        raise PlotError("this kind takes one run: one --job or one --dir")
+    runs = []
+    if jobs:
+        db = Database(args.db)
+        runs += [db.series(j) for j in jobs]
+    runs += [open_dir(d) for d in dirs]
+    _label_by_parameters(runs)
+    return runs
+
+
+def _label_by_parameters(runs):
+    """Legend labels: the swept values that tell the runs apart (as the paper's 'h = 1e-4'),
+    else the job id prefix or directory name."""
+    if len(runs) < 2:
+        return
+    keys = sorted({k for r in runs for k in r.params})
+    differing = [k for k in keys if len({repr(r.params.get(k)) for r in runs}) > 1]
+    for r in runs:
+        if differing and all(k in r.params for k in differing):
+            r.label = ", ".join(parameter_value(k, r.params[k]) for k in differing)
+
+
+# --- timeseries --------------------------------------------------------------------------
+
+def timeseries(args):
+    runs = load_runs(args)
+    specs = [c.strip() for c in args.channels.split(",") if c.strip()]
+    if not specs:
+        raise PlotError("--channels: name at least one channel")
+    names = runs[0].resolve(specs)
+    for r in runs[1:]:
+        r.resolve(names)
+    groups = _by_unit(names)
+    data = [(r, r.get(["t"] + names)) for r in runs]
+    full, detail = _panels(args, data)
+    spans = [p for p in (full, detail) if p]
+    shade = detail if full and detail else None  # the detail's place in the full run
+    fig, axes = draw.new_figure(args, len(groups), len(spans), sharex="col")
+    for row, group in enumerate(groups):
+        for col, span in enumerate(spans):
+            _draw_panel(axes[row][col], data, group, span, shade if col == 0 else None)
+        axes[row][0].set_ylabel(axis_label(group))
+    for col in range(len(spans)):
+        axes[-1][col].set_xlabel(with_unit("Time", "s"))
+    if shade:
+        axes[0][-1].set_title("enlarged detail", fontsize=9)
+    _legend(axes[0][0], data, names)
+    draw.save(fig, args)
+
+
+def _by_unit(names):
+    groups = {}
+    for n in names:
+        groups.setdefault(channel_label(n).unit, []).append(n)
+    return list(groups.values())
+
+
+def _panels(args, data):
+    """(full span, detail span): the whole run and --window, or only the window."""
+    t_lo = min(d["t"][0] for _, d in data)
+    t_hi = max(d["t"][-1] for _, d in data)
+    if not args.window:
+        return (t_lo, t_hi), None
+    t0, t1 = args.window
+    if not t0 < t1:
+        raise PlotError(f"--window {t0:g} {t1:g}: the start must be before the end")
+    if t1 < t_lo or t0 > t_hi:
+        raise PlotError(f"--window {t0:g} {t1:g}: outside the recorded time {t_lo:g}..{t_hi:g} s")
+    return (None if args.window_only else (t_lo, t_hi)), (t0, t1)
+
+
+def _draw_panel(ax, data, names, span, shade):
+    t0, t1 = span
+    lines = [(r, n) for r, _ in data for n in names]
+    points = 0
+    for (run, name), color in zip(lines, draw.colors(len(lines))):
+        d = next(d for r, d in data if r is run)
+        s = draw.window_slice(d["t"], t0, t1)
+        t, y = draw.decimate(d["t"][s], d[name][s])
+        points += len(t)
+        ax.plot(t, y, lw=0.8, color=color, label=_line_label(run, name, data, names))
+    if points > draw.RASTERIZE_ABOVE:
+        for line in ax.get_lines():
+            line.set_rasterized(True)
+    ax.set_xlim(t0, t1)
+    ax.grid(True, lw=0.3, alpha=0.5)
+    if shade:
+        ax.axvspan(*shade, color="0.85", zorder=0)
+
+
+def _line_label(run, name, data, names):
+    label = channel_label(name)
+    channel = label.detail or label.quantity
+    if len(data) == 1:
+        return channel
+    return run.label if len(names) == 1 else f"{run.label}: {channel}"
+
+
+def _legend(ax, data, names):
+    n = len(data) * len(names)
+    if n > 1:
+        ax.legend(fontsize=7 if n > 4 else 8, ncol=math.ceil(n / 8), loc="upper right",
+                  framealpha=0.8)
+
+
+# --- spectrum ----------------------------------------------------------------------------
+
+def amplitude_spectrum(t, y):
+    """Single-sided amplitude spectrum of y(t): resampled to a uniform grid (adaptive steps),
+    mean removed, Hann window, scaled so that a sinusoid of amplitude A shows A."""
+    ok = np.isfinite(y)
+    t, y = t[ok], y[ok]
+    if len(t) < 16:
+        raise PlotError(f"only {len(t)} samples in the window: too few for a spectrum")
+    dt = float(np.median(np.diff(t)))
+    n = int(round((t[-1] - t[0]) / dt)) + 1
+    grid = t[0] + dt * np.arange(n)
+    v = np.interp(grid, t, y)
+    v -= v.mean()
+    w = np.hanning(n)
+    amp = 2 * np.abs(np.fft.rfft(v * w)) / w.sum()
+    return np.fft.rfftfreq(n, dt), amp
+
+
+def spectrum(args):
+    run = load_runs(args, single=True)[0]
+    channel = run.resolve([args.channel])[0]
+    have_speed = "omega_in" in run.columns
+    d = run.get(["t", channel] + (["omega_in"] if have_speed else []))
+    t0, t1 = _steady_window(args, run, d["t"])
+    sel = (d["t"] >= t0) & (d["t"] <= t1)
+    f, amp = amplitude_spectrum(d["t"][sel], d[channel][sel])
+    f_in = (np.mean(d["omega_in"][sel]) / (2 * np.pi) if have_speed
+            else run.case_value("drive.speed_rpm", 0) / 60)
+    z_k = run.case_value("gearbox.sleeves", 16)
+    f_max = args.fmax or (min(f[-1], 8.5 * z_k * f_in) if f_in > 0 else f[-1])
+    keep = f <= f_max
+    fig, axes = draw.new_figure(args)
+    ax = axes[0][0]
+    ax.plot(f[keep], amp[keep], lw=0.8, color="C0")
+    if f_in > 0:
+        _mark_harmonics(ax, z_k * f_in, f_max, z_k)
+    ax.set_xlim(0, f_max)
+    if args.logy:
+        ax.set_yscale("log")
+    label = channel_label(channel)
+    ax.set_xlabel(with_unit("Frequency", "Hz"))
+    ax.set_ylabel(with_unit(f"{label.name()} amplitude", label.unit))
+    ax.set_title(f"{run.label}: t = {t0:g}..{t1:g} s, mean removed, Hann window", fontsize=9)
+    ax.grid(True, lw=0.3, alpha=0.5)
+    draw.save(fig, args)
+
+
+def _steady_window(args, run, t):
+    """--window, else the case's metrics.window, else the second half; within the data."""
+    window = args.window or run.case_value("metrics.window") or [t[-1] / 2, t[-1]]
+    t0, t1 = max(float(window[0]), t[0]), min(float(window[1]), t[-1])
+    if not t0 < t1:
+        raise PlotError(f"window {window[0]:g}..{window[1]:g} s: outside the recorded time "
+                        f"{t[0]:g}..{t[-1]:g} s (set --window T0 T1)")
+    return t0, t1
+
+
+def _mark_harmonics(ax, f_mesh, f_max, z_k):
+    for k in range(1, int(f_max / f_mesh) + 1):
+        ax.axvline(k * f_mesh, color="C3", lw=0.7, ls="--", alpha=0.7,
+                   label=f"mesh frequency $z_k f_{{in}}$ = {z_k} x {f_mesh / z_k:.4g} Hz = "
+                         f"{f_mesh:.4g} Hz, harmonics" if k == 1 else None)
+        ax.text(k * f_mesh, 0.98, f" {k}", transform=ax.get_xaxis_transform(), color="C3",
+                fontsize=7, va="top")
+    ax.legend(fontsize=8, loc="upper right")

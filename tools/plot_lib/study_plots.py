@@ -1,0 +1,247 @@
+"""Plot kinds of a study: sweep (a metric against a swept parameter, a line per value of a
+second one) and heatmap (a metric over two swept parameters)."""
+import numpy as np
+from matplotlib.colors import LogNorm
+from matplotlib.lines import Line2D
+
+from . import draw
+from .labels import metric_label, parameter_label, parameter_value
+from .source import Database, PlotError
+
+BAD_MARKERS = {"diverged": "x", "failed": "+"}
+
+
+def _is_number(v):
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def resolve_key(study, given, option):
+    """A swept key from its dotted name or its view column (profile_points)."""
+    for key in study.swept:
+        if given in (key, key.replace(".", "_")):
+            return key
+    swept = ", ".join(study.swept) or "none"
+    raise PlotError(f"{option} {given}: not a swept parameter of study '{study.name}' "
+                    f"(swept: {swept})")
+
+
+def resolve_metric(study, given, option):
+    if given not in study.metrics:
+        raise PlotError(f"{option} {given}: unknown metric of study '{study.name}' "
+                        f"(metrics: {', '.join(study.metrics)})")
+    return given
+
+
+def load_study(args, keys, metric_option):
+    """(study, resolved keys, metric, jobs, notes) with --where filters applied."""
+    db = Database(args.db)
+    study = db.study(args.study)
+    resolved = [resolve_key(study, given, option) for option, given in keys]
+    metric = resolve_metric(study, getattr(args, metric_option), "--" + metric_option)
+    jobs, pending = db.study_jobs(study, metric)
+    for clause in args.where or []:
+        jobs = _where(study, jobs, clause)
+    notes = [f"{pending} pending jobs not shown"] if pending else []
+    return study, resolved, metric, jobs, notes
+
+
+def _where(study, jobs, clause):
+    given, sep, text = clause.partition("=")
+    if not sep:
+        raise PlotError(f"--where {clause}: expected KEY=VALUE")
+    key = resolve_key(study, given, "--where")
+    try:
+        want = float(text)
+        match = [j for j in jobs if _is_number(j.params.get(key))
+                 and np.isclose(j.params[key], want, rtol=1e-9, atol=0)]
+    except ValueError:
+        match = [j for j in jobs if str(j.params.get(key)) == text]
+    if not match:
+        values = sorted({draw.fmt_value(j.params.get(key)) for j in jobs})
+        raise PlotError(f"--where {clause}: no finished job has that value "
+                        f"(values: {', '.join(values)})")
+    return match
+
+
+class Axis:
+    """Positions of a parameter's values: the numbers themselves, or 0..n-1 for text."""
+
+    def __init__(self, values):
+        self.values = sorted(set(values), key=lambda v: (not _is_number(v), v if _is_number(v)
+                                                         else str(v)))
+        self.numeric = all(_is_number(v) for v in self.values)
+
+    def position(self, v):
+        return v if self.numeric else self.values.index(v)
+
+    def auto_log(self):
+        v = self.values
+        return self.numeric and v[0] > 0 and v[-1] / v[0] > 10 ** 1.5
+
+
+# --- sweep -------------------------------------------------------------------------------
+
+def sweep(args):
+    keys = [("--x", args.x)] + ([("--by", args.by)] if args.by else [])
+    study, resolved, metric, jobs, notes = load_study(args, keys, "y")
+    xkey, bykey = resolved[0], (resolved[1] if args.by else None)
+    if bykey == xkey:
+        raise PlotError("--by must name another parameter than --x")
+    jobs, more = _split_bad(jobs, args.omit_failed)
+    notes += more
+    xaxis = Axis([j.params.get(xkey) for j in jobs])
+    groups = {}
+    for j in jobs:
+        groups.setdefault(j.params.get(bykey) if bykey else None, []).append(j)
+    fig, axes = draw.new_figure(args, note_band=True)
+    ax = axes[0][0]
+    order = Axis(groups)
+    for value, color in zip(order.values, draw.colors(len(groups))):
+        label = parameter_value(bykey, value) if bykey else None
+        notes += _draw_group(ax, groups[value], xkey, xaxis, color, label)
+    _finish_sweep(ax, args, study, xkey, metric, xaxis, groups, bykey)
+    if notes:
+        draw.add_note(fig, "; ".join(dict.fromkeys(notes)))
+    draw.save(fig, args)
+
+
+def _split_bad(jobs, omit):
+    bad = [j for j in jobs if j.status != "done"]
+    if not omit or not bad:
+        return jobs, []
+    counts = {s: sum(j.status == s for j in bad) for s in BAD_MARKERS}
+    text = ", ".join(f"{n} {s}" for s, n in counts.items() if n)
+    return [j for j in jobs if j.status == "done"], [f"omitted: {text} jobs"]
+
+
+def _draw_group(ax, jobs, xkey, xaxis, color, label):
+    """One line: the mean of the done jobs at each x; diverged and failed jobs as crosses
+    at their value, or at the bottom edge when their metric is undefined."""
+    notes = []
+    done = [j for j in jobs if j.status == "done" and j.value is not None]
+    undefined = sum(j.status == "done" and j.value is None for j in jobs)
+    if undefined:
+        notes.append(f"{undefined} done jobs with an undefined metric not shown")
+    xs = sorted({xaxis.position(j.params.get(xkey)) for j in done})
+    means = [np.mean([j.value for j in done if xaxis.position(j.params.get(xkey)) == x])
+             for x in xs]
+    if len(done) > len(xs):
+        notes.append("several jobs per point (other swept keys vary): lines join the means, "
+                     "--where KEY=VALUE picks one")
+        ax.scatter([xaxis.position(j.params.get(xkey)) for j in done], [j.value for j in done],
+                   s=9, color=color, alpha=0.5)
+    ax.plot(xs, means, "o-", color=color, ms=4, lw=1.2, label=label)
+    for status, marker in BAD_MARKERS.items():
+        bad = [j for j in jobs if j.status == status]
+        valued = [j for j in bad if j.value is not None]
+        ax.scatter([xaxis.position(j.params.get(xkey)) for j in valued],
+                   [j.value for j in valued], marker=marker, s=45, color=color, zorder=3)
+        edge = [xaxis.position(j.params.get(xkey)) for j in bad if j.value is None]
+        ax.scatter(edge, [0.03] * len(edge), marker=marker, s=45, color=color, zorder=3,
+                   transform=ax.get_xaxis_transform(), clip_on=False)
+    return notes
+
+
+def _finish_sweep(ax, args, study, xkey, metric, xaxis, groups, bykey):
+    logx = xaxis.auto_log() if args.logx is None else args.logx
+    if logx:
+        if not (xaxis.numeric and xaxis.values[0] > 0):
+            raise PlotError(f"--logx: {xkey} has values that are not positive numbers")
+        ax.set_xscale("log")
+    if args.logy:
+        ax.set_yscale("log")
+    if not xaxis.numeric:
+        ax.set_xticks(range(len(xaxis.values)), [str(v) for v in xaxis.values])
+    ax.set_xlabel(parameter_label(xkey))
+    ax.set_ylabel(metric_label(metric))
+    ax.set_title(f"study {study.name}", fontsize=9)
+    ax.grid(True, which="both", lw=0.3, alpha=0.5)
+    handles, labels = ax.get_legend_handles_labels()
+    statuses = {j.status for g in groups.values() for j in g}
+    for status, marker in BAD_MARKERS.items():
+        if status in statuses:
+            handles.append(Line2D([], [], ls="", marker=marker, color="0.3", ms=7))
+            labels.append(status + (" (undefined metric: at the bottom)" if any(
+                j.status == status and j.value is None for g in groups.values() for j in g)
+                else ""))
+    if handles:
+        ax.legend(handles, labels, fontsize=8, title=parameter_label(bykey) if bykey else None,
+                  title_fontsize=8)
+
+
+# --- heatmap -----------------------------------------------------------------------------
+
+def heatmap(args):
+    study, (xkey, ykey), metric, jobs, notes = load_study(
+        args, [("--x", args.x), ("--y", args.y)], "z")
+    if xkey == ykey:
+        raise PlotError("--x and --y must name two different parameters")
+    xaxis = Axis([j.params.get(xkey) for j in jobs])
+    yaxis = Axis([j.params.get(ykey) for j in jobs])
+    grid, bad, counts = _cells(jobs, xaxis, ykey, xkey, yaxis)
+    if counts.max() > 1:
+        notes.append("cells average several jobs (other swept keys vary); --where KEY=VALUE "
+                     "picks one")
+    fig, axes = draw.new_figure(args, note_band=True)
+    ax = axes[0][0]
+    _draw_cells(fig, ax, grid, args.logz, metric_label(metric))
+    for status, marker in BAD_MARKERS.items():
+        iy, ix = np.nonzero(bad == status)
+        ax.scatter(ix, iy, marker=marker, s=60, color="crimson", label=status)
+    if (bad != "").any():
+        ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(0, -0.12), ncol=2, frameon=False)
+    _ticks(ax.set_xticks, xaxis)
+    _ticks(ax.set_yticks, yaxis)
+    ax.set_xlabel(parameter_label(xkey))
+    ax.set_ylabel(parameter_label(ykey))
+    ax.set_title(f"study {study.name}", fontsize=9)
+    if np.isnan(grid).any():
+        notes.append("grey: no value (undefined metric, or no done job)")
+    if notes:
+        draw.add_note(fig, "; ".join(notes))
+    draw.save(fig, args)
+
+
+def _cells(jobs, xaxis, ykey, xkey, yaxis):
+    """Mean metric of the done jobs per cell; a cell's status mark when no job there is done."""
+    shape = (len(yaxis.values), len(xaxis.values))
+    total, counts = np.zeros(shape), np.zeros(shape, dtype=int)
+    bad = np.full(shape, "", dtype=object)
+    for j in jobs:
+        iy = yaxis.values.index(j.params.get(ykey))
+        ix = xaxis.values.index(j.params.get(xkey))
+        if j.status == "done" and j.value is not None:
+            total[iy, ix] += j.value
+            counts[iy, ix] += 1
+        elif j.status != "done":
+            bad[iy, ix] = j.status
+    bad[counts > 0] = ""
+    with np.errstate(invalid="ignore"):
+        return np.where(counts > 0, total / np.maximum(counts, 1), np.nan), bad, counts
+
+
+def _draw_cells(fig, ax, grid, logz, label):
+    values = grid[np.isfinite(grid)]
+    norm = None
+    if logz:
+        if not (values > 0).all():
+            raise PlotError("--logz: the metric has values that are not positive")
+        norm = LogNorm()
+    ny, nx = grid.shape
+    mesh = ax.pcolormesh(np.arange(nx + 1) - 0.5, np.arange(ny + 1) - 0.5,
+                         np.ma.masked_invalid(grid), cmap="viridis", norm=norm)
+    ax.set_facecolor("0.85")
+    fig.colorbar(mesh, ax=ax, label=label)
+    if nx * ny <= 64 and values.size:
+        for (iy, ix), v in np.ndenumerate(grid):
+            if np.isfinite(v):
+                light = mesh.norm(v) > 0.6  # viridis turns yellow at the top
+                ax.text(ix, iy, f"{v:.3g}", ha="center", va="center", fontsize=7,
+                        color="k" if light else "w")
+
+
+def _ticks(set_ticks, axis):
+    n = len(axis.values)
+    step = max(1, n // 12)
+    idx = list(range(0, n, step))
+    set_ticks(idx, [draw.fmt_value(axis.values[i]) for i in idx])
