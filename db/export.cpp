@@ -17,7 +17,10 @@ namespace {
 std::string csv_field(std::string_view text) {
   if (text.find_first_of(",\"\r\n") == std::string_view::npos) return std::string(text);
   std::string out = "\"";
-  for (char ch : text) out += ch == '"' ? std::string("\"\"") : std::string(1, ch);
+  for (char ch : text) {
+    if (ch == '"') out += '"';
+    out += ch;
+  }
   return out + "\"";
 }
 
@@ -73,9 +76,7 @@ std::string to_json(sql::Statement& q) {
 }  // namespace
 
 std::string export_study(ResultsDb& db, const std::string& study, TableFormat format) {
-  sql::Connection& c = db.connection();
-  sql::Transaction snapshot(c, sql::Transaction::read);
-  auto q = c.prepare(
+  auto q = db.connection().prepare(
       fmt::format("SELECT * FROM {} ORDER BY idx", sql::quote_identifier(study_view_name(study))));
   return format == TableFormat::csv ? to_csv(q) : to_json(q);
 }

@@ -6,6 +6,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <bit>
 #include <cstdint>
 #include <deque>
@@ -44,11 +45,8 @@ struct Result {
   bool operator==(const Result&) const = default;
 };
 
-std::string show(const Result& r, size_t k) {
-  if (k >= r.metrics.size()) return "none";
-  const auto& m = r.metrics[k];
-  return m.bits ? fmt::format("{} = {}", m.name, std::bit_cast<double>(*m.bits))
-                : m.name + " = NULL";
+std::string show(const std::optional<uint64_t>& bits) {
+  return bits ? fmt::format("{}", std::bit_cast<double>(*bits)) : "NULL";
 }
 
 // The first thing that differs between two results, for the refusal.
@@ -56,9 +54,13 @@ std::string difference(const Result& a, const Result& b) {
   if (a.status != b.status) return fmt::format("status {} vs {}", a.status, b.status);
   if (a.series_sha256 != b.series_sha256)
     return fmt::format("series_sha256 {:.12} vs {:.12}", a.series_sha256, b.series_sha256);
-  for (size_t k = 0;; ++k)
-    if (k >= a.metrics.size() || k >= b.metrics.size() || !(a.metrics[k] == b.metrics[k]))
-      return fmt::format("metric {} vs {}", show(a, k), show(b, k));
+  for (size_t k = 0; k < std::min(a.metrics.size(), b.metrics.size()); ++k) {
+    if (a.metrics[k].name != b.metrics[k].name) break;
+    if (a.metrics[k].bits != b.metrics[k].bits)
+      return fmt::format("{} {} vs {}", a.metrics[k].name, show(a.metrics[k].bits),
+                         show(b.metrics[k].bits));
+  }
+  return "different metric names";
 }
 
 // One database taking part, with the statements the plan runs on it for every job.

@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cassert>
+#include <cctype>
 #include <charconv>
 #include <set>
 
@@ -180,11 +181,13 @@ std::string provenance_id(const Provenance& p) {
 
 std::string view_sql(const std::string& study, const std::vector<std::string>& swept,
                      const std::vector<std::string>& metrics) {
-  std::set<std::string> names = {"idx", "job", "status"};
+  std::set<std::string> names = {"idx", "job", "status"};  // lower case, as SQL compares them
   std::string columns = "sj.idx AS idx, sj.job AS job, j.status AS status";
   auto add = [&](const char* table, const char* key, const std::string& name,
                  const std::string& column) {
-    if (!names.insert(column).second)
+    std::string lower = column;
+    for (char& ch : lower) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+    if (!names.insert(lower).second)
       throw sql::Error(
           fmt::format("study '{}': two columns of its view would be named '{}'", study, column));
     columns += fmt::format(",\n  (SELECT value FROM {} WHERE job = sj.job AND {} = {}) AS {}",

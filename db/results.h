@@ -8,12 +8,12 @@
 //        started, finished, wall_time, host, thread, series_sha256, provenance_id)
 //   provenance(id PK = hash of the rest, version, git_commit, git_dirty, compiler, flags,
 //              build_type, eigen, sqlite, yaml_cpp, host, threads)
-//   study_jobs(study, idx, job; PK (study, idx))      -- a job may be in several studies
-//   parameters(job, key, value; PK (job, key))         -- the swept keys' values
-//   (REAL/INTEGER/TEXT) metrics(job, name, value; PK (job, name))           -- value NULL when
-//   undefined timeseries(job PK, every, columns_json, data BLOB)   -- optional, decimated rows view
-//   "v_<study>": one row per job of the study: idx, job, status, one column per swept
-//                     parameter (dots -> '_') and one per metric of studies.metrics_json.
+//   study_jobs(study, idx, job; PK (study, idx))  -- a job may be in several studies
+//   parameters(job, key, value; PK (job, key))     -- swept values: REAL, INTEGER or TEXT
+//   metrics(job, name, value; PK (job, name))      -- value NULL when undefined
+//   timeseries(job PK, every, columns_json, data)  -- optional decimated rows, BLOB of f64
+//   view "v_<study>": one row per job of the study: idx, job, status, one column per
+//     swept key (dots -> '_') and one per metric name in studies.metrics_json.
 //
 // Writes take BEGIN IMMEDIATE, one transaction per finished job; WAL mode and a busy
 // timeout let a reader (the sqlite3 shell) query while a study runs. A ResultsDb is one

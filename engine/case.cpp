@@ -165,7 +165,8 @@ std::vector<CaseProblem> validate(const Case& c) {
   if (!(0 <= w[0] && w[0] < w[1] && w[1] <= v.t_end))
     check.fail("metrics.window",
                fmt::format("must be [begin, end] with 0 <= begin < end <= solver.t_end = {} "
-                           "(got [{}, {}])", v.t_end, w[0], w[1]));
+                           "(got [{}, {}]){}", v.t_end, w[0], w[1],
+                           w[1] > v.t_end ? "; a shorter solver.t_end needs metrics.window too" : ""));
   check.ge("output.every", c.output.every, 1);
   return problems;
 }

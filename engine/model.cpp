@@ -34,6 +34,9 @@ std::vector<Eigen::Vector2d> pins(const OutputMechanism& o) {
 
 double pitch_radius(const GearboxOptions& g) { return g.eccentricity * g.sleeves / g.short_width; }
 
+// The cams on the input shaft, for wheels 1 and 2 [rad].
+double cam_angle_of(int wheel) { return dm::pi * wheel; }
+
 // Bodies and joints of MODEL.md §5, in the body order of Model.
 Multibody gearbox_mechanism(const Case& c) {
   const BodiesOptions& b = c.bodies;
@@ -53,8 +56,8 @@ Multibody gearbox_mechanism(const Case& c) {
   driver.kind = JointKind::driver;
   driver.child = Model::kInput;
   joints.push_back(driver);
-  for (int w = 0; w < kWheels; ++w)  // the cams at e, angles 0 and pi
-    revolute(Model::kInput, Model::kWheel0 + w, polar(g.eccentricity, dm::pi * w));
+  for (int w = 0; w < kWheels; ++w)
+    revolute(Model::kInput, Model::kWheel0 + w, polar(g.eccentricity, cam_angle_of(w)));
   revolute(-1, Model::kOutput, Eigen::Vector2d::Zero());
   const double rp = pitch_radius(g);
   for (int k = 0; k < g.sleeves; ++k) {
@@ -93,7 +96,7 @@ Model::Model(const Case& c)
   // sleeve when turned by -(phi + pi)/z_s; the holes then sit at pin + wheel centre.
   const std::vector<Eigen::Vector2d> pin = pins(g.output);
   for (int w = 0; w < kWheels; ++w) {
-    cam_angle[w] = dm::pi * w;
+    cam_angle[w] = cam_angle_of(w);
     wheel_angle0[w] = -(cam_angle[w] + dm::pi) / lobes;
     double s, co;
     dm::sincos(-wheel_angle0[w], &s, &co);
@@ -111,16 +114,8 @@ Model::Model(const Case& c)
   hole_stiffness = internal_stiffness(stiffness, sleeve_radius_int, hole_radius);
   if (!hertz) hole_stiffness.radius_bounded = false;
 
-  const int nb = mechanism.bodies();
-  const BodiesOptions& b = c.bodies;
-  mass = {b.input_shaft.mass, b.wheel.mass, b.wheel.mass, b.output_shaft.mass};
-  inertia = {b.input_shaft.inertia, b.wheel.inertia, b.wheel.inertia, b.output_shaft.inertia};
-  for (int k = 0; k < sleeves_ext; ++k)
-    mass.push_back(b.sleeve_ext.mass), inertia.push_back(b.sleeve_ext.inertia);
-  for (int j = 0; j < sleeves_int; ++j)
-    mass.push_back(b.sleeve_int.mass), inertia.push_back(b.sleeve_int.inertia);
-
   // At rest, input shaft at angle 0: the positions every joint prescribes.
+  const int nb = mechanism.bodies();
   initial_state = Eigen::VectorXd::Zero(6 * nb);
   for (int w = 0; w < kWheels; ++w) {
     const Eigen::Vector2d centre = polar(g.eccentricity, cam_angle[w]);
@@ -130,6 +125,23 @@ Model::Model(const Case& c)
   for (int k = 0; k < sleeves_ext; ++k)
     initial_state.segment<2>(3 * (kSleeveExt0 + k)) = polar(rp, kTwoPi * k / sleeves_ext);
   for (int j = 0; j < sleeves_int; ++j) initial_state.segment<2>(3 * (sleeve_int0() + j)) = pin[j];
+  // With an instantaneous start (ramp_time 0) the gearbox starts in its rigid conjugate
+  // motion at full speed: an acceleration-level driver cannot make the speed jump.
+  const double omega_in = drive_motion(c.drive, 0.0).speed, omega_out = -omega_in / lobes;
+  if (omega_in != 0.0) {
+    double* v = initial_state.data() + 3 * nb;
+    v[3 * kInput + 2] = omega_in;
+    for (int w = 0; w < kWheels; ++w) {
+      const Eigen::Vector2d u = omega_in * perp(polar(g.eccentricity, cam_angle[w]));
+      v[3 * (kWheel0 + w)] = u.x(), v[3 * (kWheel0 + w) + 1] = u.y();
+      v[3 * (kWheel0 + w) + 2] = omega_out;
+    }
+    v[3 * kOutput + 2] = omega_out;
+    for (int j = 0; j < sleeves_int; ++j) {
+      const Eigen::Vector2d u = omega_out * perp(pin[j]);
+      v[3 * (sleeve_int0() + j)] = u.x(), v[3 * (sleeve_int0() + j) + 1] = u.y();
+    }
+  }
 }
 
 ContactHistory::ContactHistory(const Model& m)
@@ -158,8 +170,8 @@ Workspace::Workspace(const Model& m)
 DriverMotion drive_motion(const DriveOptions& d, double t) {
   const double omega = d.speed_rpm * kTwoPi / 60.0;  // [rad/s]
   const double T = d.ramp_time;
-  if (t <= 0.0) return {};
   if (t >= T) return {omega * (0.5 * T + (t - T)), omega, 0.0};  // both ramps cover omega T/2
+  if (t <= 0.0) return {};
   const double s = t / T;
   if (d.ramp == Ramp::linear) return {0.5 * omega * T * s * s, omega * s, omega / T};
   // Speed omega (3s^2 - 2s^3); the angle is its exact integral.
@@ -204,16 +216,17 @@ struct PointForce {
 };
 
 // normal: unit, the direction the sleeve pushes the wheel; the wheel's and the sleeve's
-// material points at the contact. impact_velocity < 0: this contact starts now.
+// material points at the contact. impact_velocity: v0 of a contact under way, or null for a
+// contact starting now (v0 is then its own penetration rate).
 PointForce contact_force(const Contact& c, double stiffness, double penetration,
-                         double impact_velocity, const Eigen::Vector2d& normal,
+                         const double* impact_velocity, const Eigen::Vector2d& normal,
                          const Eigen::Vector2d& wheel_point, const Eigen::Vector2d& sleeve_point) {
   const Eigen::Vector2d slip = c.wheel.point_velocity(wheel_point) - c.sleeve.point_velocity(sleeve_point);
   const Eigen::Vector2d tangent = perp(normal);
   const double vn = slip.dot(normal), vt = slip.dot(tangent);
   const double rate = -vn;
   const NormalForce fn =
-      normal_force(c.m.law, stiffness, penetration, rate, impact_velocity < 0.0 ? rate : impact_velocity);
+      normal_force(c.m.law, stiffness, penetration, rate, impact_velocity ? *impact_velocity : rate);
   const double ft = friction_force(c.m.friction, fn.force, vt);
   const Eigen::Vector2d f = fn.force * normal + ft * tangent;  // on the wheel
   apply_force(c.F, c.wheel_body, c.wheel, wheel_point, f);
@@ -272,7 +285,7 @@ void external_contact(const Model& m, const ContactHistory& history, const Wheel
   if (!(penetration > 0.0)) return;
 
   Contact c{m, ws.force, Model::kWheel0 + w, sb, wf.body, sleeve, out.sleeve_force[k]};
-  const double v0 = history.in_contact[p] ? history.impact_velocity[p] : -1.0;
+  const double* v0 = history.in_contact[p] ? &history.impact_velocity[p] : nullptr;
   // The force at profile point i, inside the sleeve by delta (its own distance, d2).
   auto point = [&](int i, double delta, double d2) {
     const double dist = std::sqrt(d2);
@@ -336,7 +349,7 @@ void internal_contact(const Model& m, const ContactHistory& history, const Wheel
   const Eigen::Vector2d normal = d / dist;  // hole centre to sleeve centre: pushes the wheel
   Contact c{m, ws.force, Model::kWheel0 + w, sb, wf.body, sleeve, out.sleeve_force[m.sleeves_ext + j]};
   const double K = m.hole_stiffness.stiffness;
-  const double v0 = history.in_contact[p] ? history.impact_velocity[p] : -1.0;
+  const double* v0 = history.in_contact[p] ? &history.impact_velocity[p] : nullptr;
   const PointForce f = contact_force(c, K, penetration, v0, normal, hole + m.hole_radius * normal,
                                      sleeve.centre + m.sleeve_radius_int * normal);
   out.elastic[p] = elastic_energy(m.law, K, penetration);
@@ -402,12 +415,10 @@ void update_history(const Model& m, const Evaluation& at_new_state, ContactHisto
 }
 
 double kinetic_energy(const Model& m, const Eigen::VectorXd& y) {
-  const int nq = m.mechanism.coordinates();
+  const std::span<const double> mass = m.mechanism.masses();
+  const double* v = y.data() + mass.size();
   double e = 0.0;
-  for (int b = 0; b < m.mechanism.bodies(); ++b) {
-    const double vx = y[nq + 3 * b], vy = y[nq + 3 * b + 1], w = y[nq + 3 * b + 2];
-    e += 0.5 * m.mass[b] * (vx * vx + vy * vy) + 0.5 * m.inertia[b] * w * w;
-  }
+  for (size_t i = 0; i < mass.size(); ++i) e += 0.5 * mass[i] * v[i] * v[i];
   return e;
 }
 

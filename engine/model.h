@@ -62,8 +62,8 @@ struct Model {
   int sleeve_int0() const { return kSleeveExt0 + sleeves_ext; }
   Multibody mechanism;
   int driver_row = 0;                  // row of lambda holding the driver's torque
-  std::vector<double> mass, inertia;   // (bodies) [kg], [kg m^2]
-  Eigen::VectorXd initial_state;       // (2 x coordinates) q then v: at rest, conjugate
+  Eigen::VectorXd initial_state;       // (2 x coordinates) q then v: conjugate assembly,
+                                       // at rest (moving rigidly if ramp_time is 0)
 
   // Contact pairs: external (wheel w, sleeve k) at w * sleeves_ext + k, then internal
   // (wheel w, pin j) at 2 sleeves_ext + w * sleeves_int + j.

@@ -2,9 +2,9 @@
 
 #include <cassert>
 #include <cmath>
-#include <map>
-#include <numeric>
 #include <stdexcept>
+
+#include <Eigen/LU>  // Matrix3d::inverse
 
 #include "engine/detmath.h"
 
@@ -15,42 +15,6 @@ namespace {
 // d/dtheta (A(theta) w) = perp(A w).
 inline Eigen::Vector2d perp(const Eigen::Vector2d& w) { return {-w.y(), w.x()}; }
 
-// S x = b for symmetric positive definite S (lower triangle read), in place: S becomes its
-// Cholesky factor L, b becomes x.
-void cholesky_solve(Multibody::Scratch::RowMatrix& S, Eigen::VectorXd& b) {
-  const int n = static_cast<int>(S.rows());
-  double* a = S.data();
-  for (int j = 0; j < n; ++j) {
-    double* rj = a + j * n;
-    double d = rj[j];
-    for (int k = 0; k < j; ++k) d -= rj[k] * rj[k];
-    rj[j] = std::sqrt(d);
-    const double inv = 1.0 / rj[j];
-    for (int i = j + 1; i < n; ++i) {
-      double* ri = a + i * n;
-      double x = ri[j];
-      for (int k = 0; k < j; ++k) x -= ri[k] * rj[k];
-      ri[j] = x * inv;
-    }
-  }
-  for (int i = 0; i < n; ++i) {  // L y = b
-    const double* ri = a + i * n;
-    double x = b[i];
-    for (int k = 0; k < i; ++k) x -= ri[k] * b[k];
-    b[i] = x / ri[i];
-  }
-  for (int i = n - 1; i >= 0; --i) {  // L^T x = y
-    double x = b[i];
-    for (int k = i + 1; k < n; ++k) x -= a[k * n + i] * b[k];
-    b[i] = x / a[i * n + i];
-  }
-}
-
-int find_root(std::vector<int>& parent, int i) {
-  while (parent[i] != i) i = parent[i] = parent[parent[i]];
-  return i;
-}
-
 }  // namespace
 
 Multibody::Multibody(std::vector<BodyInertia> bodies, std::vector<Joint> joints,
@@ -59,32 +23,19 @@ Multibody::Multibody(std::vector<BodyInertia> bodies, std::vector<Joint> joints,
   const int nb = static_cast<int>(bodies.size());
   for (const BodyInertia& b : bodies) {
     if (!(b.mass > 0.0 && b.inertia > 0.0)) throw std::invalid_argument("body without mass");
-    inverse_mass_.insert(inverse_mass_.end(), {1.0 / b.mass, 1.0 / b.mass, 1.0 / b.inertia});
+    mass_.insert(mass_.end(), {b.mass, b.mass, b.inertia});
   }
-  // Groups: bodies connected by joints (the ground does not connect them).
-  std::vector<int> root(nb);
-  std::iota(root.begin(), root.end(), 0);
-  for (const Joint& j : joints_) {
-    assert(j.child >= 0 && j.child < nb && j.parent < nb);
-    if (j.kind == JointKind::revolute && j.parent >= 0)
-      root[find_root(root, j.child)] = find_root(root, j.parent);
-  }
-  std::map<int, int> group_of_root;  // in order of first appearance
+  // Rows of D, in joint order.
   for (size_t ji = 0; ji < joints_.size(); ++ji) {
     const Joint& j = joints_[ji];
+    assert(j.child >= 0 && j.child < nb && j.parent < nb);
     joint_row_.push_back(static_cast<int>(rows_.size()));
     driver_index_.push_back(j.kind == JointKind::driver ? driver_count_++ : -1);
-    const int r = find_root(root, j.child);
-    const int g = group_of_root.try_emplace(r, static_cast<int>(groups_.size())).first->second;
-    if (g == static_cast<int>(groups_.size())) groups_.emplace_back();
     const int n_rows = j.kind == JointKind::revolute ? 2 : 1;
+    const int parent = j.kind == JointKind::revolute ? j.parent : -1;
     for (int k = 0; k < n_rows; ++k) {
-      const int row = static_cast<int>(rows_.size());
-      const int off = row * 6;
-      Row rw{static_cast<int>(ji), k, g, static_cast<int>(groups_[g].rows.size()),
-             {{j.child, off}, {j.kind == JointKind::revolute ? j.parent : -1, off + 3}}};
-      rows_.push_back(rw);
-      groups_[g].rows.push_back(row);
+      const int off = static_cast<int>(rows_.size()) * 6;
+      rows_.push_back({static_cast<int>(ji), k, {{j.child, off}, {parent, off + 3}}});
     }
   }
   std::vector<char> rotating(nb, 0);
@@ -95,36 +46,106 @@ Multibody::Multibody(std::vector<BodyInertia> bodies, std::vector<Joint> joints,
   }
   for (int b = 0; b < nb; ++b)
     if (rotating[b]) rotating_.push_back(b);
-  body_rows_.resize(nb);
-  for (size_t r = 0; r < rows_.size(); ++r)
-    for (const Entry& e : rows_[r].entry)
-      if (e.body >= 0) body_rows_[e.body].push_back(static_cast<int>(r));
-  // The terms of S = D M^-1 D^T: every pair of rows of a group that touch the same body.
-  for (int b = 0; b < nb; ++b) {
-    std::vector<std::pair<int, int>> touching;  // (row, jacobian offset)
-    for (int r : body_rows_[b])
-      for (const Entry& e : rows_[r].entry)
-        if (e.body == b) touching.emplace_back(r, e.offset);
-    for (size_t i = 0; i < touching.size(); ++i)
-      for (size_t k = 0; k <= i; ++k) {
-        const Row& ri = rows_[touching[i].first];
-        const Row& rk = rows_[touching[k].first];
-        pairs_.push_back({ri.group, ri.local, rk.local, touching[i].second, touching[k].second, b});
-      }
+
+  // Nodes: the bodies, one node for each body's ground rows, one per body-body joint.
+  nodes_.resize(nb);
+  std::vector<int> ground_node(nb, -1);
+  std::vector<std::vector<int>> adjacent(nb);
+  auto add_node = [&](std::vector<int> rows, std::initializer_list<int> touched) {
+    const int id = static_cast<int>(nodes_.size());
+    Node node;
+    node.joint = true;
+    node.rows = std::move(rows);
+    nodes_.push_back(std::move(node));
+    adjacent.emplace_back();
+    for (int b : touched) adjacent[id].push_back(b), adjacent[b].push_back(id);
+    return id;
+  };
+  for (size_t ji = 0; ji < joints_.size(); ++ji) {
+    const Joint& j = joints_[ji];
+    const int r0 = joint_row_[ji];
+    if (j.kind == JointKind::revolute && j.parent >= 0) {
+      add_node({r0, r0 + 1}, {j.child, j.parent});
+      continue;
+    }
+    std::vector<int> rows = {r0};
+    if (j.kind == JointKind::revolute) rows.push_back(r0 + 1);
+    if (ground_node[j.child] < 0) {
+      ground_node[j.child] = add_node(rows, {j.child});
+    } else {
+      std::vector<int>& g = nodes_[ground_node[j.child]].rows;
+      g.insert(g.end(), rows.begin(), rows.end());
+      if (g.size() > 3) throw std::invalid_argument("more than three ground rows on one body");
+    }
   }
+  // Trees: from a ground node (or, for a free group, from a body) outwards; a second ground
+  // node or a node reached twice is a closed loop, which this elimination cannot take.
+  const int n_nodes = static_cast<int>(nodes_.size());
+  std::vector<char> seen(n_nodes, 0), grounded(n_nodes, 0);
+  for (int g : ground_node)
+    if (g >= 0) grounded[g] = 1;
+  std::vector<int> queue, tree(n_nodes, -1);
+  int trees = 0;
+  auto grow = [&](int root) {
+    size_t head = queue.size();
+    queue.push_back(root);
+    seen[root] = 1;
+    const int id = trees++;
+    for (; head < queue.size(); ++head) {
+      const int v = queue[head];
+      tree[v] = id;
+      for (int u : adjacent[v]) {
+        if (u == nodes_[v].parent) continue;
+        if (seen[u] || grounded[u])
+          throw std::invalid_argument("closed kinematic loop: the joints do not form trees");
+        seen[u] = 1;
+        nodes_[u].parent = v;
+        queue.push_back(u);
+      }
+    }
+  };
+  for (int b = 0; b < nb; ++b)
+    if (ground_node[b] >= 0 && !seen[ground_node[b]]) grow(ground_node[b]);
+  for (int b = 0; b < nb; ++b)
+    if (!seen[b]) grow(b);
+  order_.assign(queue.rbegin(), queue.rend());  // leaves first
+  // Each edge joins a joint node and a body: the D entries of the joint's rows on the body.
+  for (int i = 0; i < n_nodes; ++i) {
+    Node& node = nodes_[i];
+    if (node.parent < 0) continue;
+    const int joint = node.joint ? i : node.parent;
+    const int body = node.joint ? node.parent : i;
+    for (int r : nodes_[joint].rows)
+      for (const Entry& e : rows_[r].entry)
+        if (e.body == body) node.edge_offsets.push_back(e.offset);
+  }
+  // A tree is static when none of its joints has an arm that turns with a body.
+  std::vector<char> varying(trees, 0);
+  for (int i = nb; i < n_nodes; ++i)
+    for (int r : nodes_[i].rows) {
+      const Joint& j = joints_[rows_[r].joint];
+      if (j.kind == JointKind::revolute &&
+          (!j.child_point.isZero() || (j.parent >= 0 && !j.parent_point.isZero())))
+        varying[tree[i]] = 1;
+    }
+  for (int i = 0; i < n_nodes; ++i) static_.push_back(!varying[tree[i]]);
+  Scratch s(*this);
+  const std::vector<double> q0(coordinates(), 0.0);
+  jacobian(q0.data(), s);
+  factor(s, true);
+  static_pivot_ = s.pivot;
+  static_factor_ = s.factor;
 }
 
 Multibody::Scratch::Scratch(const Multibody& mb)
-    : minv_f(mb.coordinates()), jacobian(mb.rows_.size() * 6, 0.0) {
-  for (const Group& g : mb.groups_) {
-    const auto n = static_cast<Eigen::Index>(g.rows.size());
-    schur.emplace_back(n, n);
-    rhs.emplace_back(n);
-  }
-  arm.resize(mb.joints_.size() * 2, Eigen::Vector2d::Zero());
-  rotation.resize(mb.bodies() * 2, 0.0);
-  generalised.resize(mb.coordinates());
-}
+    : jacobian(mb.rows_.size() * 6, 0.0),
+      arm(mb.joints_.size() * 2, Eigen::Vector2d::Zero()),
+      rotation(mb.bodies() * 2, 0.0),
+      pivot(mb.nodes_.size()),
+      coupling(mb.nodes_.size()),
+      factor(mb.nodes_.size()),
+      x(mb.nodes_.size()),
+      gamma(mb.rows_.size(), 0.0) {}
 
 void Multibody::rotations(const double* q, Scratch& s) const {
   for (int b : rotating_) dm::sincos(q[3 * b + 2], &s.rotation[2 * b + 1], &s.rotation[2 * b]);
@@ -161,35 +182,69 @@ void Multibody::jacobian(const double* q, Scratch& s) const {
   }
 }
 
-double Multibody::gamma(int row, const double* q, const double* v,
-                        std::span<const DriverMotion> drivers, const Scratch& s) const {
-  const Row& rw = rows_[row];
-  const Joint& j = joints_[rw.joint];
-  const int k = rw.component;
-  double g = 0.0, c = 0.0, c_dot = 0.0;
-  if (j.kind == JointKind::driver) {
-    const DriverMotion& d = drivers[driver_index_[rw.joint]];
-    g = d.acceleration;
-    c = q[3 * j.child + 2] - d.angle;
-    c_dot = v[3 * j.child + 2] - d.speed;
-  } else {
-    const Eigen::Vector2d& wc = s.arm[2 * rw.joint];
-    const Eigen::Vector2d& wp = s.arm[2 * rw.joint + 1];
-    const double omega_c = v[3 * j.child + 2];
-    g = wc[k] * omega_c * omega_c;
-    c = q[3 * j.child + k] + wc[k];
-    c_dot = v[3 * j.child + k] + perp(wc)[k] * omega_c;
-    if (j.parent >= 0) {
-      const double omega_p = v[3 * j.parent + 2];
-      g -= wp[k] * omega_p * omega_p;
-      c -= q[3 * j.parent + k] + wp[k];
-      c_dot -= v[3 * j.parent + k] + perp(wp)[k] * omega_p;
-    } else {
-      c -= wp[k];
+void Multibody::gammas(const double* q, const double* v, std::span<const DriverMotion> drivers,
+                       Scratch& s) const {
+  const bool stabilised = stab_.alpha != 0.0 || stab_.beta != 0.0;
+  for (size_t ji = 0; ji < joints_.size(); ++ji) {
+    const Joint& j = joints_[ji];
+    double* g = &s.gamma[joint_row_[ji]];
+    const int c = 3 * j.child;
+    if (j.kind == JointKind::driver) {
+      const DriverMotion& d = drivers[driver_index_[ji]];
+      g[0] = d.acceleration;
+      if (stabilised) g[0] -= stab_.alpha * (v[c + 2] - d.speed) + stab_.beta * (q[c + 2] - d.angle);
+      continue;
     }
+    // C'' = 0 leaves the centripetal terms: gamma = A_c u_c w_c^2 - A_p u_p w_p^2.
+    const Eigen::Vector2d& wc = s.arm[2 * ji];
+    const Eigen::Vector2d& wp = s.arm[2 * ji + 1];  // the ground: its point
+    const int p = 3 * j.parent;
+    const double omega_c = v[c + 2], omega_p = j.parent >= 0 ? v[p + 2] : 0.0;
+    Eigen::Vector2d acc = wc * (omega_c * omega_c);
+    if (j.parent >= 0) acc -= wp * (omega_p * omega_p);
+    if (stabilised) {
+      Eigen::Vector2d pos = Eigen::Vector2d(q[c], q[c + 1]) + wc - wp;
+      Eigen::Vector2d vel = Eigen::Vector2d(v[c], v[c + 1]) + perp(wc) * omega_c;
+      if (j.parent >= 0) {
+        pos -= Eigen::Vector2d(q[p], q[p + 1]);
+        vel -= Eigen::Vector2d(v[p], v[p + 1]) + perp(wp) * omega_p;
+      }
+      acc -= stab_.alpha * vel + stab_.beta * pos;
+    }
+    g[0] = acc.x(), g[1] = acc.y();
   }
-  if (stab_.alpha != 0.0 || stab_.beta != 0.0) g -= stab_.alpha * c_dot + stab_.beta * c;
-  return g;
+}
+
+void Multibody::factor(Scratch& s, bool static_trees) const {
+  // The blocks of [M D^T; D 0]: a body's M, a joint's 0 (padded to 3 x 3 with 1), and each
+  // node's coupling H_(i, parent).
+  for (size_t i = 0; i < nodes_.size(); ++i) {
+    if (static_[i] != static_trees) continue;
+    const Node& node = nodes_[i];
+    if (!node.joint) {
+      s.pivot[i] = Eigen::Vector3d(mass_[3 * i], mass_[3 * i + 1], mass_[3 * i + 2]).asDiagonal();
+    } else {
+      s.pivot[i].setZero();
+      for (size_t k = node.rows.size(); k < 3; ++k) s.pivot[i](k, k) = 1.0;
+    }
+    if (node.parent < 0) continue;
+    Eigen::Matrix3d h = Eigen::Matrix3d::Zero();  // H_(joint, body)
+    for (size_t k = 0; k < node.edge_offsets.size(); ++k) {
+      const double* d = &s.jacobian[node.edge_offsets[k]];
+      h.row(k) << d[0], d[1], d[2];
+    }
+    s.coupling[i] = node.joint ? h : Eigen::Matrix3d(h.transpose());
+  }
+  // Leaves to roots: D_i = H_ii - sum over children c of H_(c,i)^T J_c, J_i = D_i^-1 H_(i,p).
+  for (int i : order_) {
+    if (static_[i] != static_trees) continue;
+    const Eigen::Matrix3d inverse = s.pivot[i].inverse();
+    s.pivot[i] = inverse;
+    const int p = nodes_[i].parent;
+    if (p < 0) continue;
+    s.factor[i].noalias() = inverse * s.coupling[i];
+    s.pivot[p].noalias() -= s.coupling[i].transpose() * s.factor[i];
+  }
 }
 
 void Multibody::solve(const double* q, const double* v, std::span<const DriverMotion> drivers,
@@ -197,37 +252,35 @@ void Multibody::solve(const double* q, const double* v, std::span<const DriverMo
                       Scratch& s) const {
   assert(static_cast<int>(drivers.size()) == driver_count_);
   jacobian(q, s);
-  const int n = coordinates();
-  for (int i = 0; i < n; ++i) s.minv_f[i] = inverse_mass_[i] * force[i];
-  for (size_t g = 0; g < groups_.size(); ++g) s.schur[g].setZero();
-  for (size_t r = 0; r < rows_.size(); ++r) {
-    const Row& rw = rows_[r];
-    double x = gamma(static_cast<int>(r), q, v, drivers, s);
-    for (const Entry& e : rw.entry)
-      if (e.body >= 0)
-        for (int k = 0; k < 3; ++k) x -= s.jacobian[e.offset + k] * s.minv_f[3 * e.body + k];
-    s.rhs[rw.group][rw.local] = x;
+  gammas(q, v, drivers, s);
+  factor(s, false);
+  // Right-hand side [F; gamma], per node.
+  const int nb = bodies();
+  for (int b = 0; b < nb; ++b) s.x[b] = Eigen::Vector3d(force[3 * b], force[3 * b + 1], force[3 * b + 2]);
+  for (size_t i = nb; i < nodes_.size(); ++i) {
+    const std::vector<int>& rows = nodes_[i].rows;
+    s.x[i].setZero();
+    for (size_t k = 0; k < rows.size(); ++k) s.x[i][k] = s.gamma[rows[k]];
   }
-  for (const Pair& p : pairs_) {
-    const double* dr = &s.jacobian[p.entry_r];
-    const double* dc = &s.jacobian[p.entry_c];
-    const double* im = &inverse_mass_[3 * p.body];
-    s.schur[p.group](p.r, p.c) += dr[0] * im[0] * dc[0] + dr[1] * im[1] * dc[1] +
-                                  dr[2] * im[2] * dc[2];
+  auto pivot = [&](int i) -> const Eigen::Matrix3d& { return static_[i] ? static_pivot_[i] : s.pivot[i]; };
+  auto factor = [&](int i) -> const Eigen::Matrix3d& { return static_[i] ? static_factor_[i] : s.factor[i]; };
+  for (int i : order_) {  // L y = b
+    const int p = nodes_[i].parent;
+    if (p >= 0) s.x[p].noalias() -= factor(i).transpose() * s.x[i];
   }
-  for (size_t g = 0; g < groups_.size(); ++g) {
-    cholesky_solve(s.schur[g], s.rhs[g]);
-    const Group& grp = groups_[g];
-    for (size_t i = 0; i < grp.rows.size(); ++i) lambda[grp.rows[i]] = s.rhs[g][i];
+  for (auto it = order_.rbegin(); it != order_.rend(); ++it) {  // D L^T x = y
+    const int i = *it;
+    const Eigen::Vector3d y = s.x[i];
+    s.x[i].noalias() = pivot(i) * y;
+    const int p = nodes_[i].parent;
+    if (p >= 0) s.x[i].noalias() -= factor(i) * s.x[p];
   }
-  // a = M^-1 (F + D^T lambda).
-  for (int i = 0; i < n; ++i) s.generalised[i] = force[i];
-  for (size_t r = 0; r < rows_.size(); ++r)
-    for (const Entry& e : rows_[r].entry)
-      if (e.body >= 0)
-        for (int k = 0; k < 3; ++k)
-          s.generalised[3 * e.body + k] += s.jacobian[e.offset + k] * lambda[r];
-  for (int i = 0; i < n; ++i) acceleration[i] = inverse_mass_[i] * s.generalised[i];
+  for (int b = 0; b < nb; ++b)
+    for (int k = 0; k < 3; ++k) acceleration[3 * b + k] = s.x[b][k];
+  for (size_t i = nb; i < nodes_.size(); ++i) {
+    const std::vector<int>& rows = nodes_[i].rows;
+    for (size_t k = 0; k < rows.size(); ++k) lambda[rows[k]] = -s.x[i][k];  // x holds -lambda
+  }
 }
 
 void Multibody::residual(const double* q, std::span<const DriverMotion> drivers, double* out,

@@ -4,14 +4,15 @@
 //     [D   0  ] [lambda] = [gamma]
 //
 // Design note. Bodies have coordinates (x, y, theta); M is diagonal; each joint adds one
-// or two rows to the Jacobian D touching at most two bodies, so D is sparse. The bodies fall
-// into independent groups (connected by joints, not through the ground): in the gearbox
-// each external sleeve alone, the input group (shaft and both wheels) and the output group
-// (shaft and the internal sleeves). Per group, the Schur complement
-// S = D M^-1 D^T (at most 18 x 18 here) is assembled from a list of the row pairs that
-// share a body, found once at build, and factored by a small dense Cholesky in preallocated
-// storage (written out: Eigen's LLT costs more in overhead than in arithmetic at 2 x 2); then lambda = S^-1 (gamma - D M^-1 F) and a = M^-1 (F + D^T lambda). No
-// allocation per solve, and no dense LU of the whole 141 x 141 matrix.
+// or two rows to the Jacobian D touching at most two bodies, so D is sparse. Eq. 2 is
+// solved in the symmetric form [M D^T; D 0][a; -lambda] = [F; gamma] by Baraff's
+// linear-time elimination ("Linear-time dynamics using Lagrange multipliers", 1996): the
+// bodies and the joints are the nodes of a graph that is a forest here (each external
+// sleeve alone, the input group: shaft and both wheels, the output group: shaft and the
+// internal sleeves); eliminating every tree from its leaves to its root causes no fill-in,
+// so the work is a few 3 x 3 block operations per node. A body's ground joints (revolute
+// to ground, driver) form one node, the root of its tree. The structure is found once at
+// build; a solve allocates nothing.
 #pragma once
 
 #include <span>
@@ -54,11 +55,15 @@ struct Stabilisation {
 
 class Multibody {
  public:
+  // Throws std::invalid_argument for a closed loop (through the ground or between bodies)
+  // or more than three ground rows on one body.
   Multibody(std::vector<BodyInertia> bodies, std::vector<Joint> joints, Stabilisation stab = {});
 
-  int bodies() const { return static_cast<int>(inverse_mass_.size() / 3); }
-  int coordinates() const { return static_cast<int>(inverse_mass_.size()); }
+  int bodies() const { return static_cast<int>(mass_.size() / 3); }
+  int coordinates() const { return static_cast<int>(mass_.size()); }
   int constraints() const { return static_cast<int>(rows_.size()); }
+  // (coordinates) m, m, I per body [kg, kg, kg m^2].
+  std::span<const double> masses() const { return mass_; }
   // First row of joint j in lambda and in residual().
   int joint_row(int j) const { return joint_row_[j]; }
   int driver_count() const { return driver_count_; }
@@ -66,14 +71,15 @@ class Multibody {
   // Per-solve storage, sized once.
   struct Scratch {
     explicit Scratch(const Multibody& mb);
-    Eigen::VectorXd minv_f;                 // (coordinates) M^-1 F
-    using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
-    std::vector<RowMatrix> schur;           // per group (rows x rows), lower triangle used
-    std::vector<Eigen::VectorXd> rhs;       // per group (rows)
-    std::vector<double> jacobian;           // (constraints x 2 x 3) entries of D
-    std::vector<Eigen::Vector2d> arm;       // (joints x 2) child, parent A u [m]
-    std::vector<double> rotation;           // (bodies x 2) cos, sin of rotating bodies
-    Eigen::VectorXd generalised;            // (coordinates) F + D^T lambda
+    std::vector<double> jacobian;         // (constraints x 2 x 3) entries of D
+    std::vector<Eigen::Vector2d> arm;     // (joints x 2) child, parent A u [m]
+    std::vector<double> rotation;         // (bodies x 2) cos, sin of rotating bodies
+    // Per node of the elimination, 3 x 3 blocks (joint nodes padded).
+    std::vector<Eigen::Matrix3d> pivot;   // D_i, then its inverse
+    std::vector<Eigen::Matrix3d> coupling;  // H_(i, parent)
+    std::vector<Eigen::Matrix3d> factor;    // J_i = D_i^-1 H_(i, parent)
+    std::vector<Eigen::Vector3d> x;         // right-hand side, then solution
+    std::vector<double> gamma;              // (constraints) right-hand side of D a = gamma
   };
 
   // Accelerations a (coordinates) and multipliers lambda (constraints) at positions q and
@@ -95,35 +101,39 @@ class Multibody {
   struct Row {
     int joint;
     int component;  // 0 or 1 of a revolute (x, y), 0 of a driver
-    int group;
-    int local;      // row index within its group
     Entry entry[2];
   };
-  struct Pair {     // two rows of a group sharing a body: one term of S
-    int group, r, c;
-    int entry_r, entry_c;  // offsets into jacobian
-    int body;
-  };
-  struct Group {
-    std::vector<int> rows;  // global row indices
+  // A node of the elimination: a body (node index = body index) or a set of joint rows
+  // (at most 3). Its edge to the parent joins a joint node and a body.
+  struct Node {
+    int parent = -1;                // node index, -1 for a root
+    bool joint = false;
+    std::vector<int> rows;          // joint node: its rows
+    std::vector<int> edge_offsets;  // per row of the edge's joint node: its D entry on the
+                                    // edge's body (offset into Scratch::jacobian)
   };
 
   void rotations(const double* q, Scratch& s) const;
   Eigen::Vector2d arm(const Scratch& s, int body, const Eigen::Vector2d& u) const;
   void jacobian(const double* q, Scratch& s) const;
-  // gamma with stabilisation, for every row.
-  double gamma(int row, const double* q, const double* v, std::span<const DriverMotion> d,
-               const Scratch& s) const;
+  // gamma of every row, with stabilisation (after jacobian()).
+  void gammas(const double* q, const double* v, std::span<const DriverMotion> d, Scratch& s) const;
+  // The blocks of the nodes of static (or of varying) trees, then their factorisation.
+  void factor(Scratch& s, bool static_trees) const;
 
   std::vector<Joint> joints_;
-  std::vector<double> inverse_mass_;  // (coordinates) 1/m, 1/m, 1/I per body
+  std::vector<double> mass_;          // (coordinates) m, m, I per body
   std::vector<int> joint_row_;        // (joints)
   std::vector<int> driver_index_;     // (joints) index into drivers, -1 for revolutes
   std::vector<Row> rows_;
-  std::vector<Pair> pairs_;
-  std::vector<Group> groups_;
-  std::vector<std::vector<int>> body_rows_;  // (bodies) rows touching each body
-  std::vector<int> rotating_;                // bodies carrying an off-centre joint point
+  std::vector<int> rotating_;         // bodies carrying an off-centre joint point
+  std::vector<Node> nodes_;           // bodies first, then joint nodes
+  std::vector<int> order_;            // elimination order: every node before its parent
+  // Trees whose Jacobian does not depend on the state (a body pinned at its centre) are
+  // factored once, here.
+  std::vector<char> static_;                     // (nodes) 1 in a static tree
+  std::vector<Eigen::Matrix3d> static_pivot_;    // (nodes) D_i^-1 of static nodes
+  std::vector<Eigen::Matrix3d> static_factor_;   // (nodes) J_i of static nodes
   int driver_count_ = 0;
   Stabilisation stab_;
 };

@@ -238,6 +238,7 @@ SimulationResult simulate(const Model& m, const RunControl& control) {
     if (control.progress && steps % 4096 == 0) control.progress(t);
   }
   if (control.sink && last_sent != steps) control.sink->row(rec.row());
+  if (control.progress) control.progress(t);
 
   result.end_time = t;
   result.failure_reason = reason;

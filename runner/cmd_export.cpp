@@ -37,16 +37,19 @@ std::string study_table(ResultsDb& db, const ExportArgs& a) {
 std::string series_table(ResultsDb& db, const ExportArgs& a) {
   const auto ids = jobs_with_prefix(db, a.job);
   if (ids.empty()) throw InputError(fmt::format("{}: no job id starts with '{}'", a.db, a.job));
-  if (ids.size() > 1)
-    throw InputError(
-        fmt::format("{}: '{}' is ambiguous, {} job ids start with it ({}, {}, ...): "
-                    "give more digits",
-                    a.db, a.job, ids.size(), ids[0], ids[1]));
+  if (ids.size() > 1) {
+    std::vector<std::string> shown;
+    for (size_t i = 0; i < std::min<size_t>(ids.size(), 3); ++i)
+      shown.push_back(ids[i].substr(0, 16));
+    throw InputError(fmt::format(
+        "{}: '{}' is ambiguous, {} job ids start with it ({}{}): give more digits", a.db, a.job,
+        ids.size(), fmt::join(shown, ", "), ids.size() > 3 ? ", ..." : ""));
+  }
   std::optional<std::string> csv = export_timeseries(db, ids[0]);
   if (!csv)
     throw InputError(
-        fmt::format("{}: job {} has no stored time series (a study stores them "
-                    "when it sets timeseries: {{every: N}})",
+        fmt::format("{}: job {} has no stored time series (a study stores them when it "
+                    "sets timeseries: {{every: N}})",
                     a.db, ids[0]));
   return *csv;
 }

@@ -16,7 +16,5 @@ void setup_pending(CLI::App& sub, Action& action) {
   });
 }
 
-void setup_repro(CLI::App& sub, Action& action) { setup_pending(sub, action); }
-void setup_slurm(CLI::App& sub, Action& action) { setup_pending(sub, action); }
 
 }  // namespace cyclo

@@ -4,6 +4,7 @@
 #include <spdlog/spdlog.h>
 
 #include <CLI/CLI.hpp>
+#include <filesystem>
 #include <fmt/format.h>
 
 #include "db/sqlite.h"
@@ -45,7 +46,9 @@ int run_run(RunArgs& a) {
 
   RunSummary r;
   try {
-    ResultsDb db(db_path, !o.dry_run);
+    // A dry run writes nothing: a database that does not exist yet is an empty one.
+    const bool absent = o.dry_run && !std::filesystem::exists(db_path);
+    ResultsDb db(absent ? ":memory:" : db_path, absent || !o.dry_run ? sql::Open::create : sql::Open::read_only);
     r = run_study(s, db, o);
   } catch (const sql::Error& e) {
     throw InputError(e.what());

@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 #include <fstream>
 
+#include "db/json.h"
 #include "engine/simulate.h"
 #include "runner/case_file.h"
 #include "runner/commands.h"
@@ -58,19 +59,6 @@ class CsvSeries : public SeriesSink {
 
 std::string json_number(std::optional<double> v) { return v ? fmt::format("{}", *v) : "null"; }
 
-std::string json_string(std::string_view s) {
-  std::string out = "\"";
-  for (char ch : s) {
-    if (ch == '"' || ch == '\\') out += '\\';
-    if (static_cast<unsigned char>(ch) < 0x20) {
-      out += fmt::format("\\u{:04x}", ch);
-      continue;
-    }
-    out += ch;
-  }
-  return out + "\"";
-}
-
 const char* termination_name(Termination t) {
   switch (t) {
     case Termination::completed: return "completed";
@@ -117,7 +105,7 @@ int run_simulate(const SimulateArgs& a) {
       "  }},\n  \"termination\": \"{}\",\n  \"failure_reason\": {},\n  \"end_time\": {},\n"
       "  \"wall_time\": {},\n  \"series_sha256\": \"{}\",\n  \"job\": \"{}\",\n  \"case\": {}\n}}\n",
       termination_name(r.termination),
-      r.failure_reason.empty() ? "null" : json_string(r.failure_reason), r.end_time, r.wall_time,
+      r.failure_reason.empty() ? "null" : json_quote(r.failure_reason), r.end_time, r.wall_time,
       r.series_sha256, job_hash(c), case_json(c, false));
   write_output(a.out_dir + "/metrics.json", json);
 

@@ -9,6 +9,7 @@
 #include <regex>
 
 #include "engine/detmath.h"
+#include "db/json.h"
 #include "engine/sha256.h"
 #include "runner/errors.h"
 
@@ -466,19 +467,7 @@ std::vector<std::string> Study::swept_names() const {
   return names;
 }
 
-std::string Study::sets_json() const {
-  std::string out = "[";
-  for (const auto& s : sets) {
-    out += out.size() > 1 ? "," : "";
-    out += '"';
-    for (char ch : s) {
-      if (ch == '"' || ch == '\\') out += '\\';
-      out += ch;
-    }
-    out += '"';
-  }
-  return out + "]";
-}
+std::string Study::sets_json() const { return json_array(sets); }
 
 std::string Study::definition_sha256() const {
   Sha256 h;

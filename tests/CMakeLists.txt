@@ -16,4 +16,15 @@ foreach(src ${CYCLO_BENCH_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(bench_${name} ${src})
   target_link_libraries(bench_${name} PRIVATE cyclo_runner)
+  target_compile_definitions(bench_${name} PRIVATE CYCLO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endforeach()
+
+# tools/plot, on databases made by the preset's own cyclo.
+add_test(NAME plot COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_plot.py
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(plot PROPERTIES TIMEOUT 300 LABELS python
+                     ENVIRONMENT "CYCLO_EXE=$<TARGET_FILE:cyclo>")
+
+# The nightly study against its golden file: cross-machine reproducibility (MODEL.md §9).
+add_test(NAME nightly_golden COMMAND cyclo repro --golden ${PROJECT_SOURCE_DIR}/studies/nightly/golden.csv)
+set_tests_properties(nightly_golden PROPERTIES TIMEOUT 600 LABELS slow)

@@ -64,8 +64,8 @@ def empty_db(path):
 
 def add_study(con, name, swept, jobs):
     """jobs: list of (id, params dict, status, metrics dict, case dict)."""
-    con.execute("INSERT INTO studies VALUES (?, '', '', '[]', '', '', ?, ?, '2024-01-01T00:00:00Z')",
-                (name, json.dumps(swept), json.dumps(METRICS)))
+    con.execute("INSERT INTO studies VALUES (?, '', '', '[]', '', '', ?, ?, "
+                "'2024-01-01T00:00:00Z')", (name, json.dumps(swept), json.dumps(METRICS)))
     for idx, (jid, params, status, metrics, case) in enumerate(jobs):
         con.execute("INSERT OR IGNORE INTO jobs (id, case_json, status, provenance_id) "
                     "VALUES (?, ?, ?, ?)", (jid, json.dumps(case), status,
@@ -107,7 +107,8 @@ def series(seed, rows=5001, t_end=0.5):
 
 def study_db(path):
     """Study h_sensitivity (fd_step x damping, one diverged and one failed job, two with a
-    time series), study idle (pending jobs only). Returns {name: job id}."""
+    time series), study laws (a text parameter), study idle (pending jobs only). Returns
+    {(h, C): job id} of h_sensitivity."""
     con = empty_db(path)
     jobs, ids = [], {}
     for h in STEPS:
@@ -129,6 +130,10 @@ def study_db(path):
         columns, rows = series(seed)
         con.execute("INSERT INTO timeseries VALUES (?, 10, ?, ?)",
                     (ids[key], json.dumps(columns), rows.astype("<f8").tobytes()))
+    laws = [(job_id(f"{law},{n}"), {"contact.law": law, "profile.points": n}, "done",
+             {"torque_out_mean": 22 + i + n / 4000}, {})
+            for i, law in enumerate(["impact", "hunt_crossley", "flores"]) for n in (1000, 4000)]
+    add_study(con, "laws", ["contact.law", "profile.points"], laws)
     idle = [(job_id(f"idle{i}"), {"load.torque": 10 * i}, "pending", {}, {}) for i in (1, 2)]
     add_study(con, "idle", ["load.torque"], idle)
     con.commit()

@@ -13,40 +13,19 @@
 #include "db/results.h"
 #include "db/sqlite.h"
 #include "engine/sha256.h"
+#include "engine/simulate.h"
 
 namespace cyclo {
 namespace {
 
 namespace fs = std::filesystem;
 
-// engine/simulate.h metric_names(): what the runner passes as StudyRecord::metrics.
-const std::vector<std::string> kMetrics = {"converged",
-                                           "convergence_time",
-                                           "speed_ratio",
-                                           "torque_out_mean",
-                                           "torque_out_std",
-                                           "torque_out_min",
-                                           "torque_out_max",
-                                           "torque_out_p2p",
-                                           "torque_out_rms",
-                                           "torque_in_mean",
-                                           "torque_in_std",
-                                           "torque_in_p2p",
-                                           "efficiency",
-                                           "housing_moment_mean",
-                                           "energy_elastic_peak",
-                                           "energy_dissipated_peak",
-                                           "energy_balance_error",
-                                           "force_ext_peak",
-                                           "force_int_peak",
-                                           "penetration_ext_peak",
-                                           "penetration_int_peak",
-                                           "stiffness_min",
-                                           "stiffness_max",
-                                           "radius_bounded_share",
-                                           "constraint_violation_max",
-                                           "steps",
-                                           "rejected_steps"};
+// What the runner passes as StudyRecord::metrics.
+const std::vector<std::string> kMetrics = [] {
+  std::vector<std::string> names;
+  for (std::string_view name : metric_names()) names.emplace_back(name);
+  return names;
+}();
 
 // A fresh directory for one test's files, removed afterwards.
 class TempDir {
@@ -214,7 +193,8 @@ TEST(ResultsDb, HostileNamesCannotChangeTheSql) {
   ASSERT_TRUE(q.step());
   EXPECT_EQ(q.real(0), 0.5);
   EXPECT_EQ(scalar(db.connection(), "SELECT count(*) FROM jobs"), 1);
-  EXPECT_EQ(scalar(db.connection(), "SELECT count(*) FROM metrics"), 27);
+  EXPECT_EQ(scalar(db.connection(), "SELECT count(*) FROM metrics"),
+            static_cast<long long>(kMetrics.size()));
 }
 
 TEST(ResultsDb, ParameterValuesKeepTheirTypeAndBits) {
@@ -256,7 +236,7 @@ TEST(ResultsDb, StoreReplacesAnEarlierResultAndStatesTellIt) {
   db.store(make_result(jobs[0], 1.0), test_provenance());
 
   auto& c = db.connection();
-  EXPECT_EQ(scalar(c, "SELECT count(*) FROM metrics"), 27);
+  EXPECT_EQ(scalar(c, "SELECT count(*) FROM metrics"), static_cast<long long>(kMetrics.size()));
   EXPECT_EQ(scalar(c, "SELECT count(*) FROM jobs WHERE failure_reason IS NULL"), 2);
   EXPECT_EQ(scalar(c, "SELECT count(*) FROM provenance"), 1);
   const auto states = db.job_states({jobs[0].id, jobs[1].id, "unknown"});
@@ -299,6 +279,14 @@ TEST(ResultsDb, NewMetricNamesBecomeColumns) {
   db.put_study(newer, make_jobs(1), false);
   EXPECT_EQ(column_names(db.connection(), "v_s").back(), "torque_out_kurtosis");
   EXPECT_EQ(db.study("s")->metrics.size(), kMetrics.size() + 1);
+}
+
+TEST(ResultsDb, TwoColumnsOfOneNameAreRefused) {
+  TempDir dir;
+  ResultsDb db(dir.file("r.db"), true);
+  EXPECT_THROW(db.put_study(make_study("s", {"solver.dt", "solver_DT"}), {}, false), sql::Error);
+  EXPECT_THROW(db.put_study(make_study("s", {"steps"}), {}, false), sql::Error);
+  EXPECT_FALSE(db.study("s"));
 }
 
 TEST(ResultsDb, RefusesAnotherSchemaVersionSayingWhatToDo) {
@@ -409,10 +397,11 @@ TEST(ResultsDb, SurvivesSigkillDuringWrites) {
     auto& c = db.connection();
     EXPECT_EQ(text_of(c, "PRAGMA integrity_check"), "ok");
     EXPECT_GT(scalar(c, "SELECT count(*) FROM jobs WHERE status = 'done'"), 0);
-    EXPECT_EQ(scalar(c,
-                     "SELECT count(*) FROM jobs WHERE status = 'done' AND ((SELECT count(*) "
-                     "FROM metrics WHERE job = id) != 27 OR (SELECT length(data) FROM "
-                     "timeseries WHERE job = id) != 8 * 4 * 2000)"),
+    EXPECT_EQ(scalar(c, fmt::format("SELECT count(*) FROM jobs WHERE status = 'done' AND "
+                                    "((SELECT count(*) FROM metrics WHERE job = id) != {} OR "
+                                    "(SELECT length(data) FROM timeseries WHERE job = id) != "
+                                    "8 * 4 * 2000)",
+                                    kMetrics.size())),
               0);
   }
 }

@@ -155,5 +155,19 @@ TEST(Joints, ChainOfTwoBodies) {
   EXPECT_NEAR(dydt[11], 0.0, 1e-12);         // nothing turns body 1 itself
 }
 
+TEST(Joints, ClosedLoopsAreRefused) {
+  // Two bodies pinned to the ground and to each other: a loop through the ground.
+  Joint a, b, link;
+  a.child = 0;
+  b.child = 1;
+  b.parent_point = {1.0, 0.0};
+  link.parent = 0;
+  link.child = 1;
+  link.parent_point = {1.0, 0.0};
+  EXPECT_THROW(Multibody({{1.0, 1.0}, {1.0, 1.0}}, {a, b, link}), std::invalid_argument);
+  // Two revolutes to the ground on one body: four ground rows.
+  EXPECT_THROW(Multibody({{1.0, 1.0}}, {a, a}), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace cyclo

@@ -7,6 +7,7 @@ code 2 and one line; a few of the computations directly. With a built cyclo
 Run from the repository root: /usr/bin/python3 tests/test_plot.py [NAME_SUBSTRING]
 Prints 'N passed, N failed' at the end; exit 0 when none failed."""
 import os
+import shutil
 import sqlite3
 import struct
 import subprocess
@@ -89,8 +90,12 @@ FIGURES = [
     ("sweep_omit_where", SWEEP + ["--x", "profile.fd_step", "--y", "torque_out_p2p",
                                   "--omit-failed", "--where", "contact.damping=300", "--logy"],
      "sweep_where.png"),
-    ("sweep_text_x", SWEEP + ["--x", "contact.damping", "--y", "torque_out_mean"],
+    ("sweep_flat", SWEEP + ["--x", "contact.damping", "--y", "torque_out_mean"],
      "sweep_flat.png"),
+    ("sweep_text_x", ["sweep", *DB_ARGS, "--study", "laws", "--x", "contact.law", "--y",
+                      "torque_out_mean", "--by", "profile.points"], "sweep_text.png"),
+    ("heatmap_text_y", ["heatmap", *DB_ARGS, "--study", "laws", "--x", "profile_points", "--y",
+                        "contact.law", "--z", "torque_out_mean", "--logz"], "heatmap_text.png"),
     ("heatmap", ["heatmap", *DB_ARGS, "--study", "h_sensitivity", "--x", "profile.fd_step",
                  "--y", "contact.damping", "--z", "torque_out_p2p"], "heatmap.png"),
     ("timeseries_one", ["timeseries", *DB_ARGS, "--job", "JOB1", "--channels",
@@ -180,6 +185,9 @@ ERRORS = [  # (name, args, a part of the message)
      "not a `cyclo profile` CSV"),
     ("window_outside", ["timeseries", "--dir", SIM, "--channels", "t", "--window", "2", "3"],
      "outside the recorded time"),
+    ("window_only_alone", ["timeseries", "--dir", SIM, "--channels", "t", "--window-only"],
+     "needs --window"),
+    ("job_without_db", ["spectrum", "--job", "abc"], "--job needs --db"),
 ]
 
 
@@ -283,7 +291,8 @@ def test_real_database():
         f.write(f"study: tiny\ndescription: tools/plot test\n"
                 f"case: {os.path.join(ROOT, 'studies/cases/paper.yaml')}\n"
                 "set: {solver.t_end: 0.01, profile.points: 400, metrics.window: [0.005, 0.01]}\n"
-                "sweep:\n  - grid: {contact.damping: [200, 300], profile.fd_step: [1.0e-3, 1.0e-2]}\n"
+                "sweep:\n  - grid: {contact.damping: [200, 300],\n"
+                "            profile.fd_step: [1.0e-3, 1.0e-2]}\n"
                 "timeseries: {every: 10, channels: [torque_out, torque_in, omega_in]}\n")
     db = out("real.db")
     r = subprocess.run([exe, "run", study, "--db", db, "-j", "2"], capture_output=True,
@@ -296,9 +305,26 @@ def test_real_database():
                "torque_out_p2p", "--by", "contact.damping"], "real_sweep.png")
     check_png(["timeseries", "--db", db, "--job", first[0][:12], "--channels",
                "torque_out,torque_in"], "real_ts.png")
+    check_png(["heatmap", "--db", db, "--study", "tiny", "--x", "profile.fd_step", "--y",
+               "contact.damping", "--z", "torque_in_mean"], "real_heatmap.png")
+    check_png(["spectrum", "--db", db, "--job", first[0][:12]], "real_spectrum.png")
+
+
+def test_real_simulate_and_profile():
+    exe = _cyclo()
+    case = os.path.join(ROOT, "studies/cases/paper.yaml")
+    sim = out("real_sim")
+    r = subprocess.run([exe, "simulate", case, "--set", "solver.t_end=0.01", "--set",
+                        "profile.points=400", "--set", "metrics.window=[0.005, 0.01]", "-q",
+                        "-o", sim], capture_output=True, text=True, timeout=600)
+    if r.returncode != 0:
+        raise Skip(f"cyclo simulate failed ({r.returncode}): {r.stderr.strip()[-200:]}")
+    check_png(["timeseries", "--dir", sim, "--channels", "stiffness_w1_??,penetration_ext_max",
+               "--window", "0.004", "0.006"], "real_sim.png")
+    check_png(["spectrum", "--dir", sim], "real_sim_spectrum.png")
     csv = out("real_profile.csv")
-    r = subprocess.run([exe, "profile", os.path.join(ROOT, "studies/cases/paper.yaml"), "--set",
-                        "profile.points=600", "-o", csv], capture_output=True, text=True)
+    r = subprocess.run([exe, "profile", case, "--set", "profile.points=600", "-o", csv],
+                       capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr
     check_png(["profile", "--csv", csv], "real_profile.png")
 
@@ -327,8 +353,11 @@ def main():
         except Exception:
             failed += 1
             print(f"FAIL  {fn.__name__}\n{traceback.format_exc()}")
-    print(f"({skipped} skipped; files in {TMP})" if skipped else f"(files in {TMP})")
-    print(f"{passed} passed, {failed} failed")
+    if failed:
+        print(f"(the files are in {TMP})")
+    else:
+        shutil.rmtree(TMP, ignore_errors=True)
+    print(f"{passed} passed, {failed} failed" + (f" ({skipped} skipped)" if skipped else ""))
     return 1 if failed else 0
 
 

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -61,6 +62,7 @@ int main(int argc, char** argv) {
   provenance.version = "0.1.0", provenance.commit = "abc1234", provenance.host = "bench";
 
   std::vector<double> us;
+  std::clock_t cpu = 0;  // the wall times include waiting for a shared machine's cores
   {
     ResultsDb db(path, true);
     db.put_study({"bench",
@@ -72,6 +74,7 @@ int main(int argc, char** argv) {
                   {"profile.fd_step", "profile.points"},
                   names},
                  jobs, false);
+    const std::clock_t cpu_start = std::clock();
     for (const JobResult& r : results) {
       const auto start = std::chrono::steady_clock::now();
       db.store(r, provenance);
@@ -79,6 +82,7 @@ int main(int argc, char** argv) {
           std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start)
               .count());
     }
+    cpu = std::clock() - cpu_start;
   }
   for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(path + suffix);
 
@@ -90,4 +94,5 @@ int main(int argc, char** argv) {
       kMetrics, dir.c_str());
   std::printf("per job [us]: mean %.1f, median %.1f, p99 %.1f, max %.1f\n", sum / n,
               us[us.size() / 2], us[us.size() * 99 / 100], us.back());
+  std::printf("per job [us]: CPU %.1f\n", 1e6 * static_cast<double>(cpu) / CLOCKS_PER_SEC / n);
 }

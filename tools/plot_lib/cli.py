@@ -15,7 +15,7 @@ EXAMPLES = {
 examples:
   tools/plot timeseries --dir out/paper --channels torque_out -o torque.png
   tools/plot timeseries --db results.db --job 3fa2 9c01 --channels torque_out --window 0.30 0.32 -o fig13.png
-  tools/plot timeseries --dir out/paper --channels 'elastic_w1_??' -o fig14.png   (glob patterns)
+  tools/plot timeseries --dir out/paper --channels 'elastic_w1_[01]?' -o fig14.png   (globs)
 
 Channels of one unit share an axis; each further unit gets a panel below. Lines of several
 runs are labelled by the swept values that tell them apart. With --window T0 T1 the figure
@@ -42,13 +42,14 @@ example:
   tools/cyclo profile studies/cases/paper.yaml --set profile.points=600 -o profile.csv
   tools/plot profile --csv profile.csv -o fig1.png
 
-The wheel in its own frame, points coloured by the curvature radius R (column R, the
-case's method, bounded; --exact: R_exact). --color signed (default): R on a diverging map
-with a symmetric-log scale, red concave, blue convex, deep = flat, so the colour flips at
-each inflection point; --color log: log10 |R|, sequential, sign not shown. The 16 sleeves
-(radius q) are drawn at the conjugate position of input angle 0 (wheel centre at (e, 0),
-wheel frame rotated by -pi/15), transformed into the wheel frame. A right-hand panel
-enlarges the pit at sleeve 01 (--no-detail for the whole profile only).""",
+The wheel in its own frame (millimetres), points coloured by the curvature radius R
+(column R, the case's method, bounded; --exact: R_exact). --color signed (default): R on
+a diverging map, log scaled so that the colour deepens as |R| shrinks: red concave, blue
+convex, white where the profile is flat (the inflection points); --color log: log10 |R|
+on a sequential map, sign not shown. The 16 sleeves (radius q) are drawn at the conjugate
+position of input angle 0 (wheel centre at (e, 0), wheel frame rotated by -pi/15),
+transformed into the wheel frame. A right-hand panel enlarges the pit at sleeve 01
+(--no-detail for the whole profile only).""",
     "spectrum": """\
 examples:
   tools/plot spectrum --db results.db --job 3fa2 -o spectrum.png

@@ -5,26 +5,26 @@ from dataclasses import dataclass
 
 STIFFNESS = "N/m$^{1.5}$"
 
-# channel -> (quantity, unit)
+# channel -> (quantity, detail, unit); the quantity names the axis, the detail the line
 CHANNELS = {
-    "t": ("Time", "s"),
-    "phi_in": ("Input shaft angle", "rad"),
-    "omega_in": ("Input shaft speed", "rad/s"),
-    "phi_out": ("Output shaft angle", "rad"),
-    "omega_out": ("Output shaft speed", "rad/s"),
-    "torque_in": ("Input torque", "N m"),
-    "torque_out": ("Output torque", "N m"),
-    "housing_moment": ("Housing moment", "N m"),
-    "power_in": ("Input power", "W"),
-    "power_out": ("Output power", "W"),
-    "power_dissipated": ("Dissipated power", "W"),
-    "energy_elastic": ("Contact elastic energy", "J"),
-    "energy_dissipated": ("Dissipated energy", "J"),
-    "energy_kinetic": ("Kinetic energy", "J"),
-    "penetration_ext_max": ("Penetration, external sleeves (largest)", "m"),
-    "penetration_int_max": ("Penetration, internal sleeves (largest)", "m"),
-    "force_ext_max": ("Force on the external sleeves (largest)", "N"),
-    "force_int_max": ("Force on the internal sleeves (largest)", "N"),
+    "t": ("Time", "", "s"),
+    "phi_in": ("Input shaft angle", "", "rad"),
+    "omega_in": ("Input shaft speed", "", "rad/s"),
+    "phi_out": ("Output shaft angle", "", "rad"),
+    "omega_out": ("Output shaft speed", "", "rad/s"),
+    "torque_in": ("Input torque", "", "N m"),
+    "torque_out": ("Output torque", "", "N m"),
+    "housing_moment": ("Housing moment", "", "N m"),
+    "power_in": ("Input power", "", "W"),
+    "power_out": ("Output power", "", "W"),
+    "power_dissipated": ("Dissipated power", "", "W"),
+    "energy_elastic": ("Contact elastic energy", "all contacts", "J"),
+    "energy_dissipated": ("Dissipated energy", "all contacts, from t = 0", "J"),
+    "energy_kinetic": ("Kinetic energy", "", "J"),
+    "penetration_ext_max": ("Penetration", "external sleeves, largest", "m"),
+    "penetration_int_max": ("Penetration", "internal sleeves, largest", "m"),
+    "force_ext_max": ("Force", "external sleeves, largest", "N"),
+    "force_int_max": ("Force", "internal sleeves, largest", "N"),
 }
 
 # per-pair channel field -> (quantity, unit)
@@ -126,8 +126,7 @@ def with_unit(text, unit):
 
 def channel_label(name):
     if name in CHANNELS:
-        quantity, unit = CHANNELS[name]
-        return ChannelLabel(quantity, "", unit)
+        return ChannelLabel(*CHANNELS[name])
     m = _PAIR.match(name)
     if m:
         field, wheel, internal, k = m.groups()
@@ -137,15 +136,14 @@ def channel_label(name):
     m = _SLEEVE.match(name)
     if m:
         sleeve = "external" if m.group(1) == "ext" else "internal"
-        return ChannelLabel(f"Force on {sleeve} sleeve {m.group(2)}", "", "N")
+        return ChannelLabel("Force", f"{sleeve} sleeve {m.group(2)}", "N")
     return ChannelLabel(name, "", "")
 
 
 def axis_label(names):
-    """The y label of an axis showing these channels (all of one unit)."""
+    """The y label of an axis showing these channels (all of one unit), as the paper's
+    "Output torque [N m]": the quantity; the details go to the legend."""
     labels = [channel_label(n) for n in names]
-    if len(labels) == 1:
-        return labels[0].full()
     quantities = {lb.quantity for lb in labels}
     quantity = quantities.pop() if len(quantities) == 1 else UNIT_QUANTITY.get(
         labels[0].unit, "Value")

@@ -2,7 +2,7 @@
 points coloured by the curvature radius, with the 16 external sleeves at the conjugate
 position, all in the wheel's own frame."""
 import numpy as np
-from matplotlib.colors import SymLogNorm
+from matplotlib.colors import Normalize
 from matplotlib.patches import Circle
 
 from . import draw
@@ -19,50 +19,69 @@ def sleeve_centres(e, pitch_radius, sleeves):
     return c * gx - s * gy, s * gx + c * gy
 
 
+MM = 1e3  # drawn in millimetres: the ticks of a 0.13 m wheel read better
+
+
 def profile(args):
     p = read_profile_csv(args.csv)
     radius = p["R_exact" if args.exact else "R"]
+    x, y = p["x"] * MM, p["y"] * MM
     cx, cy = sleeve_centres(args.eccentricity, args.pitch_radius, args.sleeves)
+    q = args.sleeve_radius * MM
     fig, axes = draw.new_figure(args, 1, 2 if args.detail else 1)
-    color, norm, cmap, label = _colouring(radius, args.color)
+    color, norm, cmap, label, ticks = _colouring(radius, args.color)
+    dot = float(np.clip(6000 / len(x), 1.5, 8))  # point area: visible for few points
     for i, ax in enumerate(axes[0]):
         detail = i == 1
-        points = ax.scatter(p["x"], p["y"], c=color, cmap=cmap, norm=norm, s=9 if detail else 1.5,
-                            linewidths=0, zorder=2, rasterized=len(radius) > 5000)
-        for x, y in zip(cx, cy):
-            ax.add_patch(Circle((x, y), args.sleeve_radius, fill=False, lw=0.8, color="0.3"))
+        points = ax.scatter(x, y, c=color, cmap=cmap, norm=norm, s=4 * dot if detail else dot,
+                            linewidths=0, zorder=2, rasterized=len(x) > 5000)
+        for a, b in zip(cx * MM, cy * MM):
+            ax.add_patch(Circle((a, b), q, fill=False, lw=0.8, color="0.3"))
         ax.plot(0, 0, "+", color="0.3")
         ax.set_aspect("equal")
-        ax.set_xlabel("x [m]")
+        ax.set_xlabel("x [mm]")
         ax.grid(True, lw=0.3, alpha=0.5)
         if detail:
-            _zoom(ax, cx[0], cy[0], args.sleeve_radius)
+            _zoom(ax, cx[0] * MM, cy[0] * MM, q)
             ax.set_title("detail: sleeve 01", fontsize=9)
         else:
-            lim = args.pitch_radius + 1.5 * args.sleeve_radius
+            lim = (args.pitch_radius + 1.5 * args.sleeve_radius) * MM
             ax.set_xlim(-lim, lim)
             ax.set_ylim(-lim, lim)
-            ax.set_ylabel("y [m]")
+            ax.set_ylabel("y [mm]")
             ax.set_title(f"{len(radius)} points, sleeves at the conjugate position (wheel frame)",
                          fontsize=9)
-    fig.colorbar(points, ax=axes[0].tolist(), label=label, shrink=0.9)
+    bar = fig.colorbar(points, ax=axes[0].tolist(), label=label, shrink=0.75)
+    if ticks:
+        bar.set_ticks(list(ticks), labels=list(ticks.values()))
     draw.save(fig, args)
 
 
 def _colouring(radius, mode):
-    """(values, norm, colour map, label). signed: R itself on a diverging map, symmetric-log
-    scaled (red concave, blue convex; pale = small |R|, deep = flat, the colour flips at an
-    inflection point). log: log10 |R| on a sequential map (the sign is not shown)."""
-    finite = radius[np.isfinite(radius)]
-    big = float(np.max(np.abs(finite))) if finite.size else 1.0
-    r = np.clip(np.nan_to_num(radius, nan=big, posinf=big, neginf=-big), -big, big)
+    """(values, norm, colour map, label, ticks). signed: R on a diverging map, log scaled so
+    that the colour deepens as |R| shrinks (red concave, blue convex, white where the
+    profile is flat: at the inflection points). log: log10 |R| on a sequential map (the
+    sign is not shown)."""
+    finite = np.abs(radius[np.isfinite(radius) & (radius != 0)])
+    big = float(finite.max()) if finite.size else 1.0
+    small = float(finite.min()) if finite.size else 1.0
+    r = np.nan_to_num(radius, nan=big, posinf=big, neginf=-big)
+    magnitude = np.clip(np.abs(r), small, big)
     if mode == "log":
-        with np.errstate(divide="ignore"):
-            return np.log10(np.maximum(np.abs(r), 1e-12)), None, "viridis", \
-                "log$_{10}$ |R| [log m]"
-    small = float(np.min(np.abs(finite[finite != 0]))) if np.any(finite != 0) else 1e-3
-    norm = SymLogNorm(linthresh=small / 2, vmin=-big, vmax=big, base=10)
-    return r, norm, "RdBu", "Curvature radius R [m] (negative = concave)"
+        return np.log10(magnitude), Normalize(), "viridis", "log$_{10}$ |R| [log m]", None
+    decades = max(np.log10(big / small), 1e-9)
+
+    def depth(m):  # 1 at the smallest |R|, 0 at the largest
+        return np.log10(big / np.asarray(m)) / decades
+
+    # ticks: the smallest |R| and the powers of ten above it, both signs; +-largest at 0
+    mags = [small] + [10.0 ** k for k in range(int(np.ceil(np.log10(small))),
+                                                int(np.floor(np.log10(big))) + 1)]
+    mags = [m for m in mags if depth(m) > 0.08]
+    ticks = {float(sign * depth(m)): f"{sign * m:.2g}" for m in mags for sign in (-1, 1)}
+    ticks[0.0] = f"$\\pm${big:.2g}"
+    return (np.sign(r) * depth(magnitude), Normalize(-1, 1), "RdBu",
+            "Curvature radius R [m] (negative = concave)", ticks)
 
 
 def _zoom(ax, x, y, q):

@@ -61,11 +61,11 @@ def timeseries(args):
         for col, span in enumerate(spans):
             _draw_panel(axes[row][col], data, group, span, shade if col == 0 else None)
         axes[row][0].set_ylabel(axis_label(group))
+    _legends(fig, axes, data, groups)
     for col in range(len(spans)):
         axes[-1][col].set_xlabel(with_unit("Time", "s"))
     if shade:
-        axes[0][-1].set_title("enlarged detail", fontsize=9)
-    _legend(axes[0][0], data, names)
+        axes[0][-1].set_title("enlarged detail", fontsize=9, loc="right")
     draw.save(fig, args)
 
 
@@ -81,6 +81,8 @@ def _panels(args, data):
     t_lo = min(d["t"][0] for _, d in data)
     t_hi = max(d["t"][-1] for _, d in data)
     if not args.window:
+        if args.window_only:
+            raise PlotError("--window-only needs --window T0 T1")
         return (t_lo, t_hi), None
     t0, t1 = args.window
     if not t0 < t1:
@@ -110,18 +112,34 @@ def _draw_panel(ax, data, names, span, shade):
 
 
 def _line_label(run, name, data, names):
+    """The detail when the axis shows one quantity (its name is the y label), else the name;
+    prefixed by the run when there are several."""
     label = channel_label(name)
-    channel = label.detail or label.quantity
+    one_quantity = len({channel_label(n).quantity for n in names}) == 1
+    channel = label.detail if one_quantity and label.detail else label.name()
     if len(data) == 1:
         return channel
     return run.label if len(names) == 1 else f"{run.label}: {channel}"
 
 
-def _legend(ax, data, names):
-    n = len(data) * len(names)
-    if n > 1:
-        ax.legend(fontsize=7 if n > 4 else 8, ncol=math.ceil(n / 8), loc="upper right",
-                  framealpha=0.8)
+def _legends(fig, axes, data, groups):
+    """A legend per row, inside its first panel; a row of many lines (the 16 sleeves) gets
+    a strip at the right of the figure instead, when it is the only such row."""
+    counts = [len(data) * len(g) for g in groups]
+    crowded = [row for row, n in enumerate(counts) if n > 8]
+    for row, (group, n) in enumerate(zip(groups, counts)):
+        ax = axes[row][0]
+        if n == 1 and not channel_label(group[0]).detail:
+            continue  # the y label says it all
+        if len(crowded) == 1 and row == crowded[0]:
+            ncol = math.ceil(n / 24)
+            fig.get_layout_engine().set(rect=(0, 0, 1 - 0.2 * ncol, 1))
+            fig.legend(*ax.get_legend_handles_labels(), loc="upper left", ncol=ncol,
+                       bbox_to_anchor=(1.005 - 0.2 * ncol, 0.99), fontsize=6 if n > 16 else 7,
+                       frameon=False)
+        else:
+            ax.legend(fontsize=6 if n > 4 else 8, ncol=math.ceil(n / 8), loc="upper right",
+                      framealpha=0.7)
 
 
 # --- spectrum ----------------------------------------------------------------------------
@@ -189,4 +207,4 @@ def _mark_harmonics(ax, f_mesh, f_max, z_k):
                          f"{f_mesh:.4g} Hz, harmonics" if k == 1 else None)
         ax.text(k * f_mesh, 0.98, f" {k}", transform=ax.get_xaxis_transform(), color="C3",
                 fontsize=7, va="top")
-    ax.legend(fontsize=8, loc="upper right")
+    ax.legend(fontsize=8, loc="upper right", bbox_to_anchor=(1, 0.93))

@@ -28,6 +28,8 @@ def require_file(path, what="file"):
         raise PlotError(f"{path}: no such {what}")
     if os.path.isdir(path):
         raise PlotError(f"{path}: a directory, not a {what}")
+    if not os.access(path, os.R_OK):
+        raise PlotError(f"{path}: cannot read the {what} (permissions)")
 
 
 @dataclass

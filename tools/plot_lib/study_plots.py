@@ -41,6 +41,9 @@ def load_study(args, keys, metric_option):
     jobs, pending = db.study_jobs(study, metric)
     for clause in args.where or []:
         jobs = _where(study, jobs, clause)
+    if all(j.status == "done" and j.value is None for j in jobs):
+        raise PlotError(f"study '{study.name}': metric {metric} is undefined (NULL) in every "
+                        "finished job")
     notes = [f"{pending} pending jobs not shown"] if pending else []
     return study, resolved, metric, jobs, notes
 
@@ -64,12 +67,13 @@ def _where(study, jobs, clause):
 
 
 class Axis:
-    """Positions of a parameter's values: the numbers themselves, or 0..n-1 for text."""
+    """Positions of a parameter's values: the numbers themselves (sorted), or 0..n-1 for
+    text (in the study's order, e.g. rk2, rk4, dopri5)."""
 
     def __init__(self, values):
-        self.values = sorted(set(values), key=lambda v: (not _is_number(v), v if _is_number(v)
-                                                         else str(v)))
-        self.numeric = all(_is_number(v) for v in self.values)
+        values = list(dict.fromkeys(values))
+        self.numeric = all(_is_number(v) for v in values)
+        self.values = sorted(values) if self.numeric else values
 
     def position(self, v):
         return v if self.numeric else self.values.index(v)
@@ -178,7 +182,7 @@ def heatmap(args):
         raise PlotError("--x and --y must name two different parameters")
     xaxis = Axis([j.params.get(xkey) for j in jobs])
     yaxis = Axis([j.params.get(ykey) for j in jobs])
-    grid, bad, counts = _cells(jobs, xaxis, ykey, xkey, yaxis)
+    grid, bad, counts = _cells(jobs, xkey, xaxis, ykey, yaxis)
     if counts.max() > 1:
         notes.append("cells average several jobs (other swept keys vary); --where KEY=VALUE "
                      "picks one")
@@ -202,7 +206,7 @@ def heatmap(args):
     draw.save(fig, args)
 
 
-def _cells(jobs, xaxis, ykey, xkey, yaxis):
+def _cells(jobs, xkey, xaxis, ykey, yaxis):
     """Mean metric of the done jobs per cell; a cell's status mark when no job there is done."""
     shape = (len(yaxis.values), len(xaxis.values))
     total, counts = np.zeros(shape), np.zeros(shape, dtype=int)
@@ -236,7 +240,8 @@ def _draw_cells(fig, ax, grid, logz, label):
         for (iy, ix), v in np.ndenumerate(grid):
             if np.isfinite(v):
                 light = mesh.norm(v) > 0.6  # viridis turns yellow at the top
-                ax.text(ix, iy, f"{v:.3g}", ha="center", va="center", fontsize=7,
+                ax.text(ix, iy, f"{v:.3g}", ha="center", va="center",
+                        fontsize=9 if nx * ny <= 16 else 7,
                         color="k" if light else "w")
 
 

@@ -1,0 +1,129 @@
+// cyclo repro: re-run stored jobs (or compare two databases, or a fresh run with the
+// golden file) and report every metric that changed. Exit 0 when all match, 1 on drift.
+#include <omp.h>
+#include <spdlog/spdlog.h>
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <filesystem>
+#include <fmt/format.h>
+
+#include "db/sqlite.h"
+#include "runner/case_file.h"
+#include "runner/commands.h"
+#include "runner/errors.h"
+#include "runner/output_file.h"
+#include "runner/repro.h"
+#include "runner/runner.h"
+
+namespace cyclo {
+
+namespace {
+
+struct ReproArgs {
+  std::string db, study, against, golden, tolerances;
+  long long sample = 0;
+  unsigned long long seed = 0;
+  double rtol = 0, atol = 0;
+  int threads = 0;
+  bool update = false;
+};
+
+// Runs the golden file's study (resuming in `db_path` when given, else in a temporary
+// database) and returns its outcomes.
+Outcomes run_golden_study(const std::string& study_file, const std::string& db_path, int threads) {
+  std::string path = db_path;
+  std::filesystem::path tmp;
+  if (path.empty()) {
+    char dir[] = "/tmp/cyclo-repro-XXXXXX";
+    if (!mkdtemp(dir)) throw InputError("cannot create a temporary directory");
+    tmp = dir;
+    path = (tmp / "golden-run.db").string();
+  }
+  const Study s = load_study(study_file);
+  Outcomes now;
+  {
+    ResultsDb db(path, true);
+    RunOptions o;
+    o.threads = threads;
+    const RunSummary r = run_study(s, db, o);
+    if (r.interrupted) throw InputError("interrupted");
+    now = load_outcomes(db, s.name);
+  }
+  if (!tmp.empty()) std::filesystem::remove_all(tmp);
+  return now;
+}
+
+int run_repro(const ReproArgs& a) {
+  const int threads = a.threads > 0 ? a.threads : omp_get_num_procs();
+  const Tolerances tol = load_tolerances(a.tolerances, {a.rtol, a.atol});
+  Outcomes stored, now;
+  try {
+    if (!a.golden.empty()) {
+      std::string study_file;
+      stored = parse_golden(read_file(a.golden), a.golden, &study_file);
+      const auto dir = std::filesystem::path(a.golden).parent_path();
+      now = run_golden_study((dir / study_file).lexically_normal().string(), a.db, threads);
+      if (a.update) {
+        const auto diffs = compare(stored, now, {});
+        fmt::print("{}", report(diffs, stored.size(), {}));
+        for (const auto& [id, j] : now)
+          if (!stored.count(id)) fmt::print("new job {} (index {})\n", id.substr(0, 16), j.index);
+        write_output(a.golden, golden_text(now, study_file));
+        fmt::print("updated {} ({} jobs)\n", a.golden, now.size());
+        return kExitOk;
+      }
+    } else if (!a.against.empty()) {
+      if (a.db.empty()) throw InputError("--against OLD needs --db NEW");
+      ResultsDb old_db(a.against, sql::Open::read_only), new_db(a.db, sql::Open::read_only);
+      stored = load_outcomes(old_db, a.study);
+      now = load_outcomes(new_db, a.study);
+      // Compare the jobs both hold; the others are listed, not counted as drift.
+      long long only_old = 0, only_new = 0;
+      for (auto it = stored.begin(); it != stored.end();)
+        if (!now.count(it->first)) ++only_old, it = stored.erase(it);
+        else ++it;
+      for (const auto& [id, j] : now) only_new += !stored.count(id);
+      if (only_old || only_new)
+        spdlog::info("{} jobs only in {}, {} only in {}: not compared", only_old, a.against, only_new, a.db);
+    } else {
+      if (a.db.empty()) throw InputError("give --db FILE (to re-run its jobs), --golden FILE, or --db NEW --against OLD");
+      ResultsDb db(a.db, sql::Open::read_only);
+      stored = sample(load_outcomes(db, a.study), a.sample > 0 ? a.sample : 1LL << 62, a.seed);
+      if (stored.empty()) throw InputError(fmt::format("{}: no finished jobs{} to re-run", a.db,
+                                                       a.study.empty() ? "" : " in study " + a.study));
+      spdlog::info("re-running {} jobs on {} threads", stored.size(), threads);
+      now = rerun(stored, threads);
+    }
+  } catch (const sql::Error& e) {
+    throw InputError(e.what());
+  }
+  const auto diffs = compare(stored, now, tol);
+  fmt::print("{}", report(diffs, stored.size(), tol));
+  return diffs.empty() ? kExitOk : kExitDrift;
+}
+
+}  // namespace
+
+void setup_repro(CLI::App& sub, Action& action) {
+  auto a = std::make_shared<ReproArgs>();
+  sub.add_option("--db", a->db, "Database whose jobs are re-run (or NEW with --against, or where --golden runs)");
+  sub.add_option("--study", a->study, "Only the jobs of this study");
+  sub.add_option("--sample", a->sample, "Re-run only K jobs, picked reproducibly by --seed")->type_name("K");
+  sub.add_option("--seed", a->seed, "Seed of --sample (default 0)")->type_name("S");
+  sub.add_option("--rtol", a->rtol, "Relative tolerance (default 0: bit-identical)");
+  sub.add_option("--atol", a->atol, "Absolute tolerance (default 0)");
+  sub.add_option("--tolerances", a->tolerances, "YAML file of per-metric tolerances: METRIC: {rtol: X, atol: Y}");
+  sub.add_option("--against", a->against, "Compare --db with this database by job id; run nothing")->type_name("OLD");
+  sub.add_option("--golden", a->golden, "Run the study named in this golden file and compare with it");
+  sub.add_flag("--update", a->update, "With --golden: rewrite the golden file from the fresh run, printing what changed");
+  sub.add_option("-j,--jobs", a->threads, "Simulations at a time (default: the number of cores)");
+  sub.footer(
+      "Re-runs stored jobs from their stored resolved cases (not today's YAML) and compares every\n"
+      "metric and the series hash; by default they must be bit-identical (MODEL.md §9). Status,\n"
+      "counts and flags (converged, steps, rejected_steps) always compare exactly; NULL equals NULL.\n"
+      "Exit 0 when everything matches, 1 on drift, 2 on bad input.");
+  sub.callback([&action, a] { action = [a] { return run_repro(*a); }; });
+}
+
+}  // namespace cyclo

@@ -1,0 +1,26 @@
+# The nightly reproducibility reference: short runs that together touch every
+# discretization, curvature method, contact law, stiffness model and integrator.
+# Its metrics and series hashes are kept in golden.csv (cyclo repro --golden).
+study: nightly
+description: Nightly reference set — each discretization, curvature, contact law and integrator
+case: ../cases/paper.yaml
+set: {solver.t_end: 0.05, metrics.window: [0.025, 0.05], profile.points: 2000}
+sweep:
+  - list:
+      - {profile.discretization: arc_length, profile.curvature: fd}
+      - {profile.discretization: arc_length, profile.curvature: fd, profile.fd_precision: single, profile.fd_step: 1.0e-4}
+      - {profile.discretization: arc_length, profile.curvature: analytic}
+      - {profile.discretization: parametric, profile.curvature: circle3, contact.damping: 200}
+      - {profile.discretization: parametric, profile.curvature: fd, profile.fd_step: 0.1}
+      - {profile.discretization: adaptive, profile.curvature: analytic}
+      - {contact.law: hunt_crossley, contact.hunt_crossley_alpha: 0.5}
+      - {contact.law: lankarani_nikravesh}
+      - {contact.law: flores}
+      - {contact.law: kelvin_voigt, contact.damping: 2000}
+      - {stiffness.model: constant}
+      - {stiffness.k_max: 2.0e10, stiffness.r_max: 0.05}
+      - {contact.points: all}
+      - {solver.integrator: rk2_midpoint}
+      - {solver.integrator: rk4}
+      - {solver.integrator: dopri5, solver.rtol: 1.0e-5, solver.atol: 1.0e-8, solver.dt_max: 2.0e-5}
+      - {solver.dt: 2.0e-5, solver.t_end: 0.05}

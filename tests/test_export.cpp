@@ -1,0 +1,201 @@
+// cyclo export on real files: the view as CSV or JSON (header, NULL, round-trip numbers),
+// a stored time series by a prefix of its job id, and bad input as exit 2.
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <charconv>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "db/export.h"
+#include "db/results.h"
+#include "db/sqlite.h"
+#include "engine/sha256.h"
+#include "runner/commands.h"
+#include "runner/errors.h"
+
+namespace cyclo {
+namespace {
+
+namespace fs = std::filesystem;
+
+class TempDir {
+ public:
+  TempDir() {
+    std::string tmpl = (fs::temp_directory_path() / "cyclo-test-export-XXXXXX").string();
+    path_ = mkdtemp(tmpl.data());
+  }
+  ~TempDir() { fs::remove_all(path_); }
+  std::string file(const std::string& name) const { return (path_ / name).string(); }
+
+ private:
+  fs::path path_;
+};
+
+const double kThird = 1.0 / 3.0;
+const double kTenth = 0.1 + 0.2;  // 0.30000000000000004
+
+// Job ids of 64 characters: ab0..., ab1..., cd2...
+std::string job_id(int i) {
+  return fmt::format("{}{}{:061}", i < 2 ? "ab" : "cd", i, 0);
+}
+
+// Study "h-sens": three jobs sweeping profile.fd_step and solver.integrator, the first two
+// finished (efficiency undefined), the third pending. Job ids are chosen so that the first
+// two share the prefix "ab".
+std::string make_database(const TempDir& dir) {
+  const std::string path = dir.file("r.db");
+  ResultsDb db(path, true);
+  StudyRecord s{"h-sens",
+                "",
+                "study: h-sens\n",
+                "[]",
+                "case\n",
+                sha256_hex("h-sens"),
+                {"profile.fd_step", "solver.integrator"},
+                {"torque_out_p2p", "efficiency"}};
+  std::vector<StudyJob> jobs;
+  for (int i = 0; i < 3; ++i)
+    jobs.push_back({i,
+                    job_id(i),
+                    "{}",
+                    {{"profile.fd_step", fmt::format("{}", 1e-3 * (i + 1))},
+                     {"solver.integrator", "\"rk4\""}}});
+  db.put_study(s, jobs, false);
+  for (int i = 0; i < 2; ++i) {
+    JobResult r;
+    r.id = jobs[i].id;
+    r.metrics = {{"torque_out_p2p", i == 0 ? kThird : kTenth}, {"efficiency", std::nullopt}};
+    if (i == 0)
+      r.every = 10, r.columns = {"t", "torque, out"}, r.rows = {0.0, kThird, 1e-5, kTenth};
+    db.store(r, Provenance{});
+  }
+  return path;
+}
+
+std::string file_bytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// `cyclo export ARGS` through its command function, as cli.cpp runs it.
+int cyclo_export(std::vector<std::string> args) {
+  CLI::App app;
+  Action action;
+  setup_export(*app.add_subcommand("export"), action);
+  args.insert(args.begin(), "export");
+  std::reverse(args.begin(), args.end());  // CLI11 takes the arguments last first
+  app.parse(args);
+  return action();
+}
+
+std::string error_of(const std::vector<std::string>& args) {
+  try {
+    cyclo_export(args);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+double parse(const std::string& text) {
+  double x = 0;
+  std::from_chars(text.data(), text.data() + text.size(), x);
+  return x;
+}
+
+TEST(Export, CsvHasTheViewColumnsEmptyNullsAndRoundTripNumbers) {
+  TempDir dir;
+  ResultsDb db(make_database(dir), false);
+  const std::string csv = export_study(db, "h-sens", TableFormat::csv);
+  std::istringstream lines(csv);
+  std::string header, first, second, third;
+  std::getline(lines, header), std::getline(lines, first), std::getline(lines, second);
+  std::getline(lines, third);
+  EXPECT_EQ(header, "idx,job,status,profile_fd_step,solver_integrator,torque_out_p2p,efficiency");
+  EXPECT_EQ(first, fmt::format("0,{},done,0.001,rk4,0.3333333333333333,", job_id(0)));
+  EXPECT_EQ(second, fmt::format("1,{},done,0.002,rk4,0.30000000000000004,", job_id(1)));
+  EXPECT_EQ(third, fmt::format("2,{},pending,0.003,rk4,,", job_id(2)));
+  EXPECT_EQ(parse("0.30000000000000004"), kTenth);
+}
+
+TEST(Export, JsonIsAnArrayOfObjectsWithNulls) {
+  TempDir dir;
+  ResultsDb db(make_database(dir), false);
+  const std::string json = export_study(db, "h-sens", TableFormat::json);
+  // SQLite's JSON functions read it back as a user's tool would.
+  auto q = db.connection().prepare(
+      "SELECT json_valid(?1), json_array_length(?1), json_extract(?1, '$[0].torque_out_p2p'), "
+      "json_type(?1, '$[0].efficiency'), json_extract(?1, '$[1].solver_integrator'), "
+      "json_type(?1, '$[2].torque_out_p2p'), json_extract(?1, '$[2].idx')");
+  q.bind(1, json);
+  ASSERT_TRUE(q.step());
+  EXPECT_EQ(q.integer(0), 1) << json;
+  EXPECT_EQ(q.integer(1), 3);
+  EXPECT_EQ(q.real(2), kThird);
+  EXPECT_EQ(q.text(3), "null");
+  EXPECT_EQ(q.text(4), "rk4");
+  EXPECT_EQ(q.text(5), "null");
+  EXPECT_EQ(q.integer(6), 2);
+  EXPECT_NE(json.find("\"torque_out_p2p\": 0.30000000000000004"), std::string::npos) << json;
+}
+
+TEST(Export, TheCommandWritesTheFileAsked) {
+  TempDir dir;
+  const std::string db = make_database(dir);
+  const std::string out = dir.file("h.json");
+  EXPECT_EQ(cyclo_export({"--db", db, "--study", "h-sens", "--format", "json", "-o", out}),
+            kExitOk);
+  ResultsDb r(db, false);
+  EXPECT_EQ(file_bytes(out), export_study(r, "h-sens", TableFormat::json));
+}
+
+TEST(Export, ATimeseriesByAUniquePrefixOfItsJob) {
+  TempDir dir;
+  const std::string db = make_database(dir);
+  const std::string out = dir.file("series.csv");
+  EXPECT_EQ(cyclo_export({"--db", db, "--timeseries", "ab0", "-o", out}), kExitOk);
+  EXPECT_EQ(file_bytes(out),
+            "t,\"torque, out\"\n0,0.3333333333333333\n1e-05,0.30000000000000004\n");
+
+  EXPECT_NE(error_of({"--db", db, "--timeseries", "ab"}).find("ambiguous"), std::string::npos);
+  EXPECT_NE(error_of({"--db", db, "--timeseries", "ff"}).find("no job id starts with 'ff'"),
+            std::string::npos);
+  EXPECT_NE(error_of({"--db", db, "--timeseries", job_id(1)}).find("no stored time series"),
+            std::string::npos);
+  EXPECT_THROW(cyclo_export({"--db", db, "--timeseries", "ab0", "--format", "json"}),
+               CLI::ParseError);
+}
+
+TEST(Export, BadInputIsExit2AndLeavesFilesAlone) {
+  TempDir dir;
+  const std::string db = make_database(dir);
+  EXPECT_NE(error_of({"--db", db, "--study", "nope"}).find("no study 'nope' (studies: h-sens)"),
+            std::string::npos);
+  EXPECT_NE(error_of({"--db", db}).find("give --study"), std::string::npos);
+  EXPECT_THROW(cyclo_export({"--db", dir.file("missing.db"), "--study", "h-sens"}),
+               CLI::ParseError);
+  const std::string text = dir.file("notes.txt");
+  std::ofstream(text) << "precious notes\n";
+  EXPECT_NE(error_of({"--db", text, "--study", "h-sens"}).find("not a SQLite database"),
+            std::string::npos);
+  EXPECT_EQ(file_bytes(text), "precious notes\n");
+}
+
+TEST(Export, AHostileStudyNameIsOnlyAName) {
+  TempDir dir;
+  ResultsDb db(dir.file("r.db"), true);
+  const std::string name = "x\"; DROP TABLE jobs; --";
+  db.put_study({name, "", "y", "[]", "c", "sha", {}, {"steps"}}, {{0, "id0", "{}", {}}}, false);
+  EXPECT_EQ(export_study(db, name, TableFormat::csv), "idx,job,status,steps\n0,id0,pending,\n");
+  EXPECT_EQ(jobs_with_prefix(db, "%").size(), 0u);  // a prefix, not a LIKE pattern
+  EXPECT_EQ(jobs_with_prefix(db, "id").size(), 1u);
+}
+
+}  // namespace
+}  // namespace cyclo

@@ -1,0 +1,375 @@
+// Scale-out: the job-array and merge scripts `cyclo slurm` writes, and shards without Slurm
+// (plain `cyclo run --shard I/N`, and the generated scripts run by bash as Slurm would),
+// merged and compared with the same study run in one piece. The real cluster is
+// tests/slurm/integration.sh (label slow).
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <array>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "db/sqlite.h"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Output {
+  int code;
+  std::string out;  // standard output
+  std::string err;  // standard error
+};
+
+std::string quote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+// Runs a shell command line, capturing stdout and stderr apart.
+Output shell(const std::string& command, const fs::path& err_file) {
+  const std::string cmd = command + " 2>" + quote(err_file.string());
+  FILE* p = popen(cmd.c_str(), "r");
+  std::string out;
+  std::array<char, 4096> buf;
+  size_t n;
+  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) out.append(buf.data(), n);
+  const int status = pclose(p);
+  std::ifstream e(err_file);
+  std::stringstream err;
+  err << e.rdbuf();
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out, err.str()};
+}
+
+std::string read(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+bool has(const std::string& text, const std::string& part) {
+  return text.find(part) != std::string::npos;
+}
+
+const std::string kSmall = std::string(CYCLO_SOURCE_DIR) + "/studies/slurm_small.yaml";
+
+class Slurm : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("cyclo-slurm-" + std::to_string(getpid()) + "-" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override {
+    if (!HasFailure()) fs::remove_all(dir_);
+  }
+
+  Output cyclo(const std::string& args) {
+    return shell(std::string(CYCLO_EXE) + " " + args, dir_ / "stderr.txt");
+  }
+  Output bash(const std::string& env, const fs::path& script) {
+    return shell("env -u SLURM_TMPDIR " + env + " bash " + quote(script.string()),
+                 dir_ / "stderr.txt");
+  }
+  // The array script (before the merge script that follows it on standard output).
+  static std::string array_part(const std::string& out) {
+    return out.substr(0, out.find("\n# ---- the merge job"));
+  }
+  static std::string merge_part(const std::string& out) {
+    const size_t at = out.find("\n# ---- the merge job");
+    return at == std::string::npos ? "" : out.substr(at);
+  }
+  // A study of `n` jobs beside the paper case.
+  std::string big_study(int n) {
+    const fs::path p = dir_ / "big.yaml";
+    std::ofstream(p) << "study: big\ncase: " << CYCLO_SOURCE_DIR
+                     << "/studies/cases/paper.yaml\nsweep:\n  - grid: {contact.damping: "
+                        "{linspace: [100, 400, "
+                     << n << "]}}\n";
+    return p.string();
+  }
+
+  fs::path dir_;
+};
+
+// Every row of the tables that hold results, as text; REAL values in hexadecimal (%a), so
+// that equal rows are bit-identical. Run-specific columns (times, host, thread, provenance)
+// are left out: they differ between two runs of the same job.
+std::vector<std::string> results(const fs::path& db) {
+  cyclo::sql::Connection c(db.string(), cyclo::sql::Open::read_only);
+  std::vector<std::string> rows;
+  for (const char* q :
+       {"SELECT 'job', id, case_json, status, failure_reason, end_time, series_sha256 FROM jobs",
+        "SELECT 'metric', job, name, value FROM metrics",
+        "SELECT 'parameter', job, key, value FROM parameters",
+        "SELECT 'study_job', study, idx, job FROM study_jobs",
+        "SELECT 'study', name, yaml_text, sets_json, case_text, definition_sha256 FROM studies"}) {
+    auto s = c.prepare(q);
+    while (s.step()) {
+      std::string row;
+      for (int i = 0; i < s.columns(); ++i) {
+        if (i) row += " | ";
+        if (s.is_null(i)) row += "NULL";
+        else if (s.type(i) == SQLITE_FLOAT) {
+          char buf[64];
+          std::snprintf(buf, sizeof buf, "%a", s.real(i));
+          row += buf;
+        } else
+          row += s.text(i);
+      }
+      rows.push_back(row);
+    }
+  }
+  std::sort(rows.begin(), rows.end());
+  return rows;
+}
+
+long long count(const fs::path& db, const std::string& query) {
+  cyclo::sql::Connection c(db.string(), cyclo::sql::Open::read_only);
+  auto s = c.prepare(query);
+  s.step();
+  return s.integer(0);
+}
+
+}  // namespace
+
+TEST_F(Slurm, ArrayScriptRunsShardIntoScratchThenCopiesItOut) {
+  const Output o = cyclo("slurm " + kSmall + " --tasks 3 --db " + (dir_ / "merged.db").string());
+  ASSERT_EQ(o.code, 0) << o.err;
+  const std::string a = array_part(o.out);
+  const std::string exe = fs::canonical(CYCLO_EXE).string();
+  EXPECT_EQ(a.rfind("#!/bin/bash\n", 0), 0u);
+  EXPECT_TRUE(has(a, "#SBATCH --array=0-2\n")) << a;
+  EXPECT_TRUE(has(a, "#SBATCH --job-name=cyclo-slurm_small\n")) << a;
+  EXPECT_TRUE(has(a, "#SBATCH --cpus-per-task=1\n")) << a;
+  EXPECT_TRUE(has(a, "\ncyclo=" + exe + "\n")) << a;       // absolute, the running binary
+  EXPECT_TRUE(has(a, "\nstudy=" + kSmall + "\n")) << a;    // absolute
+  EXPECT_TRUE(has(a, "\nout_dir=" + dir_.string() + "\n")) << a;  // default: beside --db
+  EXPECT_TRUE(has(a, "task=${SLURM_ARRAY_TASK_ID:?")) << a;
+  EXPECT_TRUE(has(a, "shard=results.shard-$task-of-3.db\n")) << a;
+  EXPECT_TRUE(has(a, "\"$cyclo\" run \"$study\" --shard \"$task/3\" --db \"$scratch/$shard\" -j "
+                     "\"${SLURM_CPUS_PER_TASK:-1}\" &\n"))
+      << a;
+  // Scratch: $SLURM_TMPDIR, else $TMPDIR, else /tmp; removed at the end.
+  EXPECT_TRUE(has(a, "mktemp -d \"${SLURM_TMPDIR:-${TMPDIR:-/tmp}}/cyclo-")) << a;
+  EXPECT_TRUE(has(a, "trap 'rm -rf \"$scratch\"' EXIT")) << a;
+  // Resume from an earlier copy, then copy out whole (via a temporary and a rename).
+  EXPECT_TRUE(has(a, "cp \"$out_dir/$shard\" \"$scratch/$shard\"")) << a;
+  EXPECT_TRUE(has(a, "mv -f \"$tmp\" \"$out_dir/$shard\"")) << a;
+  EXPECT_TRUE(has(a, "Requeued or failed tasks are safe")) << a;
+  EXPECT_TRUE(has(a, "#SBATCH --output=" + dir_.string() + "/slurm-slurm_small-%A_%a.out")) << a;
+  EXPECT_TRUE(has(a, "exit \"$rc\"\n")) << a;
+  EXPECT_FALSE(has(a, "--partition")) << a;
+  EXPECT_FALSE(has(a, "--time")) << a;
+  EXPECT_FALSE(has(a, "--set")) << a;
+
+  const std::string m = merge_part(o.out);
+  EXPECT_TRUE(has(m, "#!/bin/bash\n")) << m;
+  EXPECT_TRUE(has(m, "#SBATCH --job-name=cyclo-slurm_small-merge\n")) << m;
+  EXPECT_FALSE(has(m, "#SBATCH --array")) << m;
+  EXPECT_TRUE(has(m, "--dependency=afterany:ARRAYJOB")) << m;
+  EXPECT_TRUE(has(m, "\ndb=" + (dir_ / "merged.db").string() + "\n")) << m;
+  EXPECT_TRUE(has(m, "shards=(\"$out_dir\"/results.shard-*-of-3.db)")) << m;
+  EXPECT_TRUE(has(m, "\"$cyclo\" merge \"$db\" \"${shards[@]}\"")) << m;
+  EXPECT_TRUE(has(m, "for ((i = 0; i < 3; i++))")) << m;
+}
+
+TEST_F(Slurm, OptionsBecomeDirectivesAndFilesWithTheSubmitCommand) {
+  const fs::path file = dir_ / "run.sbatch";
+  const Output o = cyclo("slurm " + kSmall + " --tasks 2 --partition short --time 1:30:00 --cpus-per-task 4"
+                         " --set solver.dt=2e-5 --set 'metrics.window=[0.015, 0.02]'"
+                         " --db " + (dir_ / "m.db").string() + " --out-dir " +
+                         (dir_ / "shards").string() + " -o " + file.string());
+  ASSERT_EQ(o.code, 0) << o.err;
+  const fs::path merge = dir_ / "run.merge.sbatch";
+  EXPECT_TRUE(has(o.out, "jid=$(sbatch --parsable " + file.string() +
+                             ") && sbatch --dependency=afterany:$jid " + merge.string()))
+      << o.out;
+  EXPECT_TRUE(fs::is_directory(dir_ / "shards"));  // Slurm writes the task logs there
+  const std::string a = read(file), m = read(merge);
+  EXPECT_TRUE(has(a, "#SBATCH --array=0-1\n")) << a;
+  EXPECT_TRUE(has(a, "#SBATCH --partition=short\n#SBATCH --time=1:30:00\n")) << a;
+  EXPECT_TRUE(has(a, "#SBATCH --cpus-per-task=4\n")) << a;
+  EXPECT_TRUE(has(a, "-j \"${SLURM_CPUS_PER_TASK:-4}\" --set solver.dt=2e-5 --set "
+                     "'metrics.window=[0.015, 0.02]' &\n"))
+      << a;
+  EXPECT_TRUE(has(a, "\nout_dir=" + (dir_ / "shards").string() + "\n")) << a;
+  EXPECT_TRUE(has(a, "sbatch --array=I " + file.string())) << a;
+  EXPECT_FALSE(has(a, "the merge job: save it")) << a;  // the files hold one script each
+  EXPECT_TRUE(has(m, "#SBATCH --partition=short\n#SBATCH --time=1:30:00\n")) << m;
+  EXPECT_TRUE(has(m, "#SBATCH --cpus-per-task=1\n")) << m;
+  EXPECT_TRUE(has(m, "results.shard-*-of-2.db")) << m;
+  EXPECT_TRUE(has(m, "sbatch --array=$missing " + file.string())) << m;
+}
+
+TEST_F(Slurm, TasksOrJobsPerTaskRoundUp) {
+  struct Case {
+    std::string args, array;
+  } cases[] = {
+      {"", "0-5"},  // one task per job
+      {"--tasks 1", "0-0"},
+      {"--tasks 4", "0-3"},
+      {"--jobs-per-task 1", "0-5"},
+      {"--jobs-per-task 2", "0-2"},
+      {"--jobs-per-task 4", "0-1"},  // ceil(6 / 4)
+      {"--jobs-per-task 5", "0-1"},
+      {"--jobs-per-task 6", "0-0"},
+      {"--jobs-per-task 100", "0-0"},
+  };
+  for (const auto& c : cases) {
+    const Output o = cyclo("slurm " + kSmall + " " + c.args);
+    ASSERT_EQ(o.code, 0) << c.args << ": " << o.err;
+    EXPECT_TRUE(has(o.out, "#SBATCH --array=" + c.array + "\n")) << c.args;
+  }
+  // More tasks than jobs: one per job, with a warning.
+  const Output o = cyclo("slurm " + kSmall + " --tasks 10");
+  EXPECT_EQ(o.code, 0);
+  EXPECT_TRUE(has(o.out, "#SBATCH --array=0-5\n"));
+  EXPECT_TRUE(has(o.out, "results.shard-$task-of-6.db"));
+  EXPECT_TRUE(has(o.err, "only 6 jobs")) << o.err;
+}
+
+TEST_F(Slurm, DefaultIsAtMost1000Tasks) {
+  const std::string study = big_study(1500);
+  Output o = cyclo("slurm " + study);
+  ASSERT_EQ(o.code, 0) << o.err;
+  EXPECT_TRUE(has(o.out, "#SBATCH --array=0-999\n"));
+  EXPECT_TRUE(has(o.out, "1500 jobs as a Slurm job array of 1000 tasks"));
+  EXPECT_TRUE(has(o.out, "--shard \"$task/1000\""));
+  EXPECT_EQ(o.err, "");
+  // Asked for explicitly, more are written, with a warning about MaxArraySize.
+  o = cyclo("slurm " + study + " --jobs-per-task 1");
+  ASSERT_EQ(o.code, 0) << o.err;
+  EXPECT_TRUE(has(o.out, "#SBATCH --array=0-1499\n"));
+  EXPECT_TRUE(has(o.err, "MaxArraySize")) << o.err;
+  o = cyclo("slurm " + study + " --jobs-per-task 3");
+  EXPECT_TRUE(has(o.out, "#SBATCH --array=0-499\n"));
+}
+
+TEST_F(Slurm, BadInputIsExit2AndWritesNothing) {
+  const std::string file = (dir_ / "run.sbatch").string();
+  const std::string db = " --db " + (dir_ / "out/m.db").string() + " -o " + file;
+  Output o = cyclo("slurm " + kSmall + " --tasks 2 --jobs-per-task 3" + db);
+  EXPECT_EQ(o.code, 2);
+  EXPECT_TRUE(has(o.err, "--tasks and --jobs-per-task are alternatives")) << o.err;
+  EXPECT_EQ(cyclo("slurm " + kSmall + " --set profile.point=600" + db).code, 2);
+  EXPECT_EQ(cyclo("slurm /nonexistent.yaml" + db).code, 2);
+  o = cyclo("slurm " + kSmall + " --time 'an hour'" + db);
+  EXPECT_EQ(o.code, 2);
+  EXPECT_TRUE(has(o.err, "--time an hour: expected a Slurm time limit")) << o.err;
+  EXPECT_EQ(cyclo("slurm " + kSmall + " --partition 'a;b'" + db).code, 2);
+  EXPECT_EQ(cyclo("slurm " + kSmall + " --tasks 0" + db).code, 2);
+  EXPECT_EQ(cyclo("slurm " + kSmall + " --cpus-per-task 0" + db).code, 2);
+  EXPECT_EQ(cyclo("slurm " + kSmall + " --db " + (dir_ / "results.shard-0-of-6.db").string()).code, 2);
+  EXPECT_FALSE(fs::exists(file));
+  EXPECT_FALSE(fs::exists(dir_ / "out"));
+}
+
+// The brief's check of shards without Slurm: 3 shards with plain `cyclo run --shard I/3`,
+// one of them twice, merged twice, equal to the study run in one piece.
+TEST_F(Slurm, ShardsMergedEqualTheStudyRunWhole) {
+  const fs::path whole = dir_ / "whole.db";
+  Output o = cyclo("run " + kSmall + " -j 2 --db " + whole.string());
+  ASSERT_EQ(o.code, 0) << o.out << o.err;
+  ASSERT_EQ(count(whole, "SELECT COUNT(*) FROM jobs WHERE status = 'done'"), 6);
+
+  std::vector<std::string> shards;
+  for (int i = 0; i < 3; ++i) {
+    shards.push_back((dir_ / ("results.shard-" + std::to_string(i) + "-of-3.db")).string());
+    o = cyclo("run " + kSmall + " -j 1 --shard " + std::to_string(i) + "/3 --db " + shards[i]);
+    ASSERT_EQ(o.code, 0) << o.out << o.err;
+    EXPECT_TRUE(has(o.out, "(shard " + std::to_string(i) + "/3): 2 jobs")) << o.out;
+    EXPECT_EQ(count(shards[i], "SELECT COUNT(*) FROM jobs WHERE status = 'done'"), 2);
+  }
+  // Shard I holds exactly the jobs whose index mod 3 = I.
+  EXPECT_EQ(count(shards[1], "SELECT COUNT(*) FROM study_jobs s JOIN jobs j ON j.id = s.job "
+                             "WHERE s.idx % 3 = 1 AND j.status = 'done'"),
+            2);
+  // A shard run again adds nothing.
+  const auto before = results(shards[1]);
+  o = cyclo("run " + kSmall + " -j 1 --shard 1/3 --db " + shards[1]);
+  EXPECT_EQ(o.code, 0);
+  EXPECT_TRUE(has(o.out, "2 already stored; nothing to run")) << o.out;
+  EXPECT_EQ(results(shards[1]), before);
+
+  const fs::path merged = dir_ / "merged.db";
+  const std::string merge = "merge " + merged.string() + " " + shards[0] + " " + shards[1] + " " +
+                            shards[2];
+  o = cyclo(merge);
+  ASSERT_EQ(o.code, 0) << o.out << o.err;
+  const auto once = results(merged);
+  o = cyclo(merge);
+  ASSERT_EQ(o.code, 0) << o.out << o.err;
+  EXPECT_TRUE(has(o.out, "jobs 0 added, 0 replaced")) << o.out;
+  EXPECT_EQ(results(merged), once);  // a second merge changes nothing
+
+  EXPECT_EQ(results(merged), results(whole));
+  EXPECT_EQ(count(merged, "SELECT COUNT(*) FROM metrics"), count(whole, "SELECT COUNT(*) FROM metrics"));
+  EXPECT_GT(count(merged, "SELECT COUNT(*) FROM metrics WHERE value IS NOT NULL"), 6);
+}
+
+// The generated scripts themselves, run by bash with the variables Slurm sets: every task,
+// one twice, then the merge job; the result equals the study run whole.
+TEST_F(Slurm, GeneratedScriptsRunAsSlurmWouldRunThem) {
+  const fs::path file = dir_ / "run.sbatch", merge = dir_ / "run.merge.sbatch";
+  const fs::path out = dir_ / "shards", db = dir_ / "merged.db";
+  Output o = cyclo("slurm " + kSmall + " --tasks 3 --cpus-per-task 2 --db " + db.string() +
+                   " --out-dir " + out.string() + " -o " + file.string());
+  ASSERT_EQ(o.code, 0) << o.err;
+  const fs::path scratch = dir_ / "scratch", tmp = dir_ / "tmp";
+  fs::create_directories(scratch);
+  fs::create_directories(tmp);
+
+  // The merge job before any task: merges nothing and names every missing shard.
+  o = bash("", merge);
+  EXPECT_EQ(o.code, 1);
+  EXPECT_TRUE(has(o.err, "no shard from task(s) 0,1,2")) << o.err;
+
+  for (int i = 0; i < 3; ++i) {
+    // Task 2 finds no $SLURM_TMPDIR and uses $TMPDIR.
+    const std::string where = i < 2 ? "SLURM_TMPDIR=" + scratch.string() : "TMPDIR=" + tmp.string();
+    o = bash("SLURM_ARRAY_JOB_ID=77 SLURM_JOB_ID=7" + std::to_string(i) +
+                 " SLURM_ARRAY_TASK_ID=" + std::to_string(i) + " " + where,
+             file);
+    ASSERT_EQ(o.code, 0) << o.out << o.err;
+    EXPECT_TRUE(has(o.out, "(shard " + std::to_string(i) + "/3): 2 jobs, 0 already stored; ran 2"))
+        << o.out;
+    EXPECT_TRUE(has(o.out, "scratch " + (i < 2 ? scratch : tmp).string() + "/cyclo-77-")) << o.out;
+    EXPECT_TRUE(fs::exists(out / ("results.shard-" + std::to_string(i) + "-of-3.db")));
+  }
+  EXPECT_TRUE(fs::is_empty(scratch));  // scratch removed
+  EXPECT_TRUE(fs::is_empty(tmp));
+  // A task run again (a requeue) resumes from its copied shard: nothing to run.
+  o = bash("SLURM_ARRAY_JOB_ID=78 SLURM_ARRAY_TASK_ID=1 SLURM_TMPDIR=" + scratch.string(), file);
+  ASSERT_EQ(o.code, 0) << o.out << o.err;
+  EXPECT_TRUE(has(o.out, "2 already stored; nothing to run")) << o.out;
+  // No stray files beside the shards: only the three and no temporaries.
+  int files = 0;
+  for (const auto& e : fs::directory_iterator(out)) {
+    const std::string name = e.path().filename().string();
+    EXPECT_EQ(name.rfind("results.shard-", 0), 0u) << name;
+    ++files;
+  }
+  EXPECT_EQ(files, 3);
+
+  o = bash("SLURM_JOB_ID=80", merge);
+  ASSERT_EQ(o.code, 0) << o.out << o.err;
+  EXPECT_TRUE(has(o.out, "jobs 6 added")) << o.out;
+  o = bash("SLURM_JOB_ID=81", merge);  // again: harmless
+  ASSERT_EQ(o.code, 0) << o.out << o.err;
+  EXPECT_TRUE(has(o.out, "jobs 0 added, 0 replaced, 6 kept")) << o.out;
+
+  const fs::path whole = dir_ / "whole.db";
+  o = cyclo("run " + kSmall + " -j 2 --db " + whole.string());
+  ASSERT_EQ(o.code, 0) << o.out << o.err;
+  EXPECT_EQ(results(db), results(whole));
+}
