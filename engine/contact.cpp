@@ -20,9 +20,14 @@ double step(double x, double x0, double x1) {
 // ---- normal force ----------------------------------------------------------------------
 
 NormalLaw normal_law(const ContactOptions& c) {
-  return {c.law,         c.exponent,           c.damping,
-          c.damping_depth, c.restitution,      c.hunt_crossley_alpha,
-          c.kelvin_voigt_stiffness, c.impact_velocity_min};
+  return {c.law,
+          c.exponent,
+          c.damping,
+          c.damping_depth,
+          c.restitution,
+          c.hunt_crossley_alpha,
+          c.kelvin_voigt_stiffness,
+          c.impact_velocity_min};
 }
 
 double penetration_power(double delta, double exponent) {
@@ -31,8 +36,8 @@ double penetration_power(double delta, double exponent) {
   return dm::pow(delta, exponent);
 }
 
-NormalForce normal_force(const NormalLaw& law, double stiffness, double delta,
-                         double delta_dot, double impact_velocity) {
+NormalForce normal_force(const NormalLaw& law, double stiffness, double delta, double delta_dot,
+                         double impact_velocity) {
   if (!(delta > 0.0)) return {};
   double elastic = 0.0;  // [N]
   double damping = 0.0;  // coefficient of delta_dot [N s/m]
@@ -68,8 +73,7 @@ NormalForce normal_force(const NormalLaw& law, double stiffness, double delta,
 
 double elastic_energy(const NormalLaw& law, double stiffness, double delta) {
   if (!(delta > 0.0)) return 0.0;
-  if (law.law == ContactLaw::kelvin_voigt)
-    return 0.5 * law.kelvin_voigt_stiffness * delta * delta;
+  if (law.law == ContactLaw::kelvin_voigt) return 0.5 * law.kelvin_voigt_stiffness * delta * delta;
   const double p = law.exponent;
   return stiffness / (p + 1.0) * penetration_power(delta, p) * delta;
 }
@@ -93,7 +97,8 @@ double bound_stiffness(const StiffnessLaw& law, double k) {
 }  // namespace
 
 ContactStiffness hertz_stiffness(const StiffnessLaw& law, double effective_radius_inverse) {
-  if (law.model == StiffnessModel::constant) return {bound_stiffness(law, law.constant), 0.0, false};
+  if (law.model == StiffnessModel::constant)
+    return {bound_stiffness(law, law.constant), 0.0, false};
   // 1/R* <= 0 is conformal contact (a pit no wider than the sleeve); 1/R* < 1/r_max is
   // above the bound: both take r_max, and the square root never sees a negative.
   const bool bounded = !(effective_radius_inverse > 1.0 / law.r_max);
@@ -123,12 +128,12 @@ double friction_force(const FrictionOptions& f, double normal_force, double slip
 
 // ---- deepest profile point -------------------------------------------------------------
 
-namespace {
-
-inline double distance2(const WheelProfile& p, int i, double sx, double sy) {
+double profile_distance2(const WheelProfile& p, int i, double sx, double sy) {
   const double dx = p.x[i] - sx, dy = p.y[i] - sy;
   return dx * dx + dy * dy;
 }
+
+namespace {
 
 // The (d^2, index) order of NearestPoint.
 inline bool nearer(double d2a, int ia, double d2b, int ib) {
@@ -138,10 +143,10 @@ inline bool nearer(double d2a, int ia, double d2b, int ib) {
 }  // namespace
 
 NearestPoint nearest_point_brute(const WheelProfile& profile, double sx, double sy) {
-  NearestPoint best{0, distance2(profile, 0, sx, sy)};
+  NearestPoint best{0, profile_distance2(profile, 0, sx, sy)};
   const int n = profile.size();
   for (int i = 1; i < n; ++i) {
-    const double d2 = distance2(profile, i, sx, sy);
+    const double d2 = profile_distance2(profile, i, sx, sy);
     if (d2 < best.distance2) best = {i, d2};
   }
   return best;
@@ -175,8 +180,8 @@ ProfileIndex build_profile_index(const WheelProfile& profile) {
   return table;
 }
 
-NearestPoint nearest_point_window(const WheelProfile& profile, const ProfileIndex& table,
-                                  double sx, double sy, int hint) {
+NearestPoint nearest_point_window(const WheelProfile& profile, const ProfileIndex& table, double sx,
+                                  double sy, int hint) {
   const int n = profile.size();
   int i = hint;
   if (i < 0) {
@@ -184,12 +189,12 @@ NearestPoint nearest_point_window(const WheelProfile& profile, const ProfileInde
     const int b = std::clamp(static_cast<int>(pseudo_angle(sx, sy) * (bins / 4)), 0, bins - 1);
     i = table.first_in_bin[b];
   }
-  NearestPoint best{i, distance2(profile, i, sx, sy)};
+  NearestPoint best{i, profile_distance2(profile, i, sx, sy)};
   // Pick the downhill side, then walk it while d^2 falls: a local minimum of d^2.
   int dir = 0;
   for (int side : {-1, 1}) {
     const int j = (i + side + n) % n;
-    const double d2 = distance2(profile, j, sx, sy);
+    const double d2 = profile_distance2(profile, j, sx, sy);
     if (nearer(d2, j, best.distance2, best.index)) {
       best = {j, d2};
       dir = side;
@@ -199,7 +204,7 @@ NearestPoint nearest_point_window(const WheelProfile& profile, const ProfileInde
   if (dir == 0) return best;
   for (int steps = 2; steps < n; ++steps) {
     const int j = (best.index + dir + n) % n;
-    const double d2 = distance2(profile, j, sx, sy);
+    const double d2 = profile_distance2(profile, j, sx, sy);
     if (!nearer(d2, j, best.distance2, best.index)) break;
     best = {j, d2};
   }

@@ -28,11 +28,11 @@ double step(double x, double x0, double x1);
 // The parameters of the normal-force law, taken from ContactOptions.
 struct NormalLaw {
   ContactLaw law = ContactLaw::impact;
-  double exponent = 1.5;             // p
-  double damping = 300.0;            // C [N s/m] (impact, kelvin_voigt)
-  double damping_depth = 1.0e-4;     // d_max [m] (impact)
-  double restitution = 0.8;          // e (lankarani_nikravesh, flores)
-  double hunt_crossley_alpha = 0.0;  // [s/m]
+  double exponent = 1.5;                  // p
+  double damping = 300.0;                 // C [N s/m] (impact, kelvin_voigt)
+  double damping_depth = 1.0e-4;          // d_max [m] (impact)
+  double restitution = 0.8;               // e (lankarani_nikravesh, flores)
+  double hunt_crossley_alpha = 0.0;       // [s/m]
   double kelvin_voigt_stiffness = 1.0e8;  // K_lin [N/m]
   double impact_velocity_min = 1.0e-3;    // floor of v0 [m/s]
 };
@@ -52,8 +52,8 @@ double penetration_power(double delta, double exponent);
 // lankarani_nikravesh and flores, floored at impact_velocity_min). Zero for delta <= 0,
 // never negative: where the damping term would pull, the force is clamped to 0 and no
 // damping is applied.
-NormalForce normal_force(const NormalLaw& law, double stiffness, double delta,
-                         double delta_dot, double impact_velocity);
+NormalForce normal_force(const NormalLaw& law, double stiffness, double delta, double delta_dot,
+                         double impact_velocity);
 
 // Elastic energy of eq. 20 generalised to the law's exponent: K/(p+1) delta^(p+1) [J]
 // (kelvin_voigt: K_lin/2 delta^2).
@@ -63,9 +63,9 @@ double elastic_energy(const NormalLaw& law, double stiffness, double delta);
 
 struct StiffnessLaw {
   StiffnessModel model = StiffnessModel::hertz;
-  double effective_modulus = 0.0;  // E* [Pa], 1/E* = 2 (1 - nu^2)/E (same steel both sides)
-  double constant = 0.0;           // K [N/m^p], constant model
-  double r_max = 1.0;              // bound on R* [m]
+  double effective_modulus = 0.0;      // E* [Pa], 1/E* = 2 (1 - nu^2)/E (same steel both sides)
+  double constant = 0.0;               // K [N/m^p], constant model
+  double r_max = 1.0;                  // bound on R* [m]
   std::optional<double> k_min, k_max;  // [N/m^p]
 };
 StiffnessLaw stiffness_law(const StiffnessOptions& s);
@@ -103,6 +103,10 @@ struct NearestPoint {
   double distance2 = 0.0;  // d^2 [m^2], in the wheel frame
 };
 
+// d^2 from profile point i to (sx, sy), the sleeve centre in the wheel frame [m^2]: the one
+// formula of every search.
+double profile_distance2(const WheelProfile& profile, int i, double sx, double sy);
+
 // Every point checked (the paper's way). (sx, sy): sleeve centre in the wheel frame [m].
 NearestPoint nearest_point_brute(const WheelProfile& profile, double sx, double sy);
 
@@ -125,7 +129,7 @@ double pseudo_angle(double x, double y);
 // as nearest_point_brute where d^2 has one minimum around the sleeve (the case for a sleeve
 // near its conjugate position; tested over the whole profile). Costs a few distance
 // evaluations, independent of N.
-NearestPoint nearest_point_window(const WheelProfile& profile, const ProfileIndex& table,
-                                  double sx, double sy, int hint);
+NearestPoint nearest_point_window(const WheelProfile& profile, const ProfileIndex& table, double sx,
+                                  double sy, int hint);
 
 }  // namespace cyclo

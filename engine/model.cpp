@@ -23,7 +23,9 @@ Eigen::Vector2d polar(double r, double angle) {
 inline double cross(const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
   return a.x() * b.y() - a.y() * b.x();
 }
-inline Eigen::Vector2d perp(const Eigen::Vector2d& a) { return {-a.y(), a.x()}; }
+inline Eigen::Vector2d perp(const Eigen::Vector2d& a) {
+  return {-a.y(), a.x()};
+}
 
 // The output pins Q_j in the output frame (MODEL.md §1) [m].
 std::vector<Eigen::Vector2d> pins(const OutputMechanism& o) {
@@ -32,10 +34,14 @@ std::vector<Eigen::Vector2d> pins(const OutputMechanism& o) {
   return q;
 }
 
-double pitch_radius(const GearboxOptions& g) { return g.eccentricity * g.sleeves / g.short_width; }
+double pitch_radius(const GearboxOptions& g) {
+  return g.eccentricity * g.sleeves / g.short_width;
+}
 
 // The cams on the input shaft, for wheels 1 and 2 [rad].
-double cam_angle_of(int wheel) { return dm::pi * wheel; }
+double cam_angle_of(int wheel) {
+  return dm::pi * wheel;
+}
 
 // Bodies and joints of MODEL.md §5, in the body order of Model.
 Multibody gearbox_mechanism(const Case& c) {
@@ -100,7 +106,8 @@ Model::Model(const Case& c)
     wheel_angle0[w] = -(cam_angle[w] + dm::pi) / lobes;
     double s, co;
     dm::sincos(-wheel_angle0[w], &s, &co);
-    for (const Eigen::Vector2d& p : pin) holes[w].push_back({co * p.x() - s * p.y(), s * p.x() + co * p.y()});
+    for (const Eigen::Vector2d& p : pin)
+      holes[w].push_back({co * p.x() - s * p.y(), s * p.x() + co * p.y()});
   }
   const int n = profile.size();
   profile_stiffness.resize(n);
@@ -221,12 +228,13 @@ struct PointForce {
 PointForce contact_force(const Contact& c, double stiffness, double penetration,
                          const double* impact_velocity, const Eigen::Vector2d& normal,
                          const Eigen::Vector2d& wheel_point, const Eigen::Vector2d& sleeve_point) {
-  const Eigen::Vector2d slip = c.wheel.point_velocity(wheel_point) - c.sleeve.point_velocity(sleeve_point);
+  const Eigen::Vector2d slip =
+      c.wheel.point_velocity(wheel_point) - c.sleeve.point_velocity(sleeve_point);
   const Eigen::Vector2d tangent = perp(normal);
   const double vn = slip.dot(normal), vt = slip.dot(tangent);
   const double rate = -vn;
-  const NormalForce fn =
-      normal_force(c.m.law, stiffness, penetration, rate, impact_velocity ? *impact_velocity : rate);
+  const NormalForce fn = normal_force(c.m.law, stiffness, penetration, rate,
+                                      impact_velocity ? *impact_velocity : rate);
   const double ft = friction_force(c.m.friction, fn.force, vt);
   const Eigen::Vector2d f = fn.force * normal + ft * tangent;  // on the wheel
   apply_force(c.F, c.wheel_body, c.wheel, wheel_point, f);
@@ -237,7 +245,7 @@ PointForce contact_force(const Contact& c, double stiffness, double penetration,
 
 struct WheelFrame {
   BodyMotion body;
-  double cos, sin;  // of the wheel angle
+  double cos, sin;                                             // of the wheel angle
   Eigen::Vector2d to_global(const Eigen::Vector2d& p) const {  // rotation only
     return {cos * p.x() - sin * p.y(), sin * p.x() + cos * p.y()};
   }
@@ -308,8 +316,7 @@ void external_contact(const Model& m, const ContactHistory& history, const Wheel
   // only) any interfering point outside it.
   const int n = prof.size();
   auto interference = [&](int i, double* d2) {
-    const double dx = prof.x[i] - sx, dy = prof.y[i] - sy;
-    *d2 = dx * dx + dy * dy;
+    *d2 = profile_distance2(prof, i, sx, sy);
     return q - std::sqrt(*d2);
   };
   int left = deepest, right = deepest;
@@ -347,7 +354,8 @@ void internal_contact(const Model& m, const ContactHistory& history, const Wheel
   clear_pair(out, p);
   if (!(penetration > 0.0)) return;
   const Eigen::Vector2d normal = d / dist;  // hole centre to sleeve centre: pushes the wheel
-  Contact c{m, ws.force, Model::kWheel0 + w, sb, wf.body, sleeve, out.sleeve_force[m.sleeves_ext + j]};
+  Contact c{
+      m, ws.force, Model::kWheel0 + w, sb, wf.body, sleeve, out.sleeve_force[m.sleeves_ext + j]};
   const double K = m.hole_stiffness.stiffness;
   const double* v0 = history.in_contact[p] ? &history.impact_velocity[p] : nullptr;
   const PointForce f = contact_force(c, K, penetration, v0, normal, hole + m.hole_radius * normal,
@@ -377,8 +385,10 @@ void evaluate(const Model& m, const ContactHistory& history, double t, const Eig
 
   // Contact search and contact forces.
   for (int w = 0; w < kWheels; ++w) {
-    for (int k = 0; k < m.sleeves_ext; ++k) external_contact(m, history, wheel[w], w, k, y, ws, out);
-    for (int j = 0; j < m.sleeves_int; ++j) internal_contact(m, history, wheel[w], w, j, y, ws, out);
+    for (int k = 0; k < m.sleeves_ext; ++k)
+      external_contact(m, history, wheel[w], w, k, y, ws, out);
+    for (int j = 0; j < m.sleeves_int; ++j)
+      internal_contact(m, history, wheel[w], w, j, y, ws, out);
   }
 
   // Eq. 2.

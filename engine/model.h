@@ -14,10 +14,9 @@
 // and updated by the caller after each accepted step only, never by trial stages.
 #pragma once
 
+#include <Eigen/Core>
 #include <array>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "engine/case.h"
 #include "engine/contact.h"
@@ -37,15 +36,15 @@ struct Model {
   const Tableau* tableau;
 
   // Geometry (MODEL.md §1).
-  WheelProfile profile;                       // wheel frame
-  ProfileIndex profile_index;                 // start points of the window search
-  int sleeves_ext = 0, sleeves_int = 0;       // z_k, pins
-  int lobes = 0;                              // z_s
-  double sleeve_radius_ext = 0.0;             // q [m]
-  double sleeve_radius_int = 0.0;             // r_s [m]
-  double hole_radius = 0.0;                   // r_h [m]
-  std::array<double, kWheels> cam_angle{};    // [rad] on the input shaft: 0, pi
-  std::array<double, kWheels> wheel_angle0{}; // [rad] conjugate angle at phi_in = 0
+  WheelProfile profile;                                     // wheel frame
+  ProfileIndex profile_index;                               // start points of the window search
+  int sleeves_ext = 0, sleeves_int = 0;                     // z_k, pins
+  int lobes = 0;                                            // z_s
+  double sleeve_radius_ext = 0.0;                           // q [m]
+  double sleeve_radius_int = 0.0;                           // r_s [m]
+  double hole_radius = 0.0;                                 // r_h [m]
+  std::array<double, kWheels> cam_angle{};                  // [rad] on the input shaft: 0, pi
+  std::array<double, kWheels> wheel_angle0{};               // [rad] conjugate angle at phi_in = 0
   std::array<std::vector<Eigen::Vector2d>, kWheels> holes;  // (pins) centres, wheel frame [m]
 
   // Contact laws (MODEL.md §4).
@@ -61,9 +60,9 @@ struct Model {
   static constexpr int kInput = 0, kWheel0 = 1, kOutput = 3, kSleeveExt0 = 4;
   int sleeve_int0() const { return kSleeveExt0 + sleeves_ext; }
   Multibody mechanism;
-  int driver_row = 0;                  // row of lambda holding the driver's torque
-  Eigen::VectorXd initial_state;       // (2 x coordinates) q then v: conjugate assembly,
-                                       // at rest (moving rigidly if ramp_time is 0)
+  int driver_row = 0;             // row of lambda holding the driver's torque
+  Eigen::VectorXd initial_state;  // (2 x coordinates) q then v: conjugate assembly,
+                                  // at rest (moving rigidly if ramp_time is 0)
 
   // Contact pairs: external (wheel w, sleeve k) at w * sleeves_ext + k, then internal
   // (wheel w, pin j) at 2 sleeves_ext + w * sleeves_int + j.
@@ -75,26 +74,26 @@ struct Model {
 // Contact state carried from one accepted step to the next (per pair).
 struct ContactHistory {
   explicit ContactHistory(const Model& m);
-  std::vector<char> in_contact;           // at the last accepted state
-  std::vector<double> impact_velocity;    // v0 of the current contact [m/s]
+  std::vector<char> in_contact;         // at the last accepted state
+  std::vector<double> impact_velocity;  // v0 of the current contact [m/s]
 };
 
 // What one evaluation yields besides the derivative, per pair (flat arrays of pairs()).
 struct Evaluation {
   explicit Evaluation(const Model& m);
-  std::vector<char> contact;         // in contact
-  std::vector<char> bounded;         // R or R* bounded at the contact point
-  std::vector<double> penetration;   // delta of the deepest point [m]
-  std::vector<double> rate;          // delta_dot of the deepest point [m/s]
-  std::vector<double> stiffness;     // K at the deepest point [N/m^p]
-  std::vector<double> normal_velocity;  // v_n [m/s], > 0 separating
-  std::vector<double> elastic;       // U [J]
-  std::vector<double> force;         // F_n [N]
-  std::vector<double> dissipation;   // damping and friction power [W]
+  std::vector<char> contact;                  // in contact
+  std::vector<char> bounded;                  // R or R* bounded at the contact point
+  std::vector<double> penetration;            // delta of the deepest point [m]
+  std::vector<double> rate;                   // delta_dot of the deepest point [m/s]
+  std::vector<double> stiffness;              // K at the deepest point [N/m^p]
+  std::vector<double> normal_velocity;        // v_n [m/s], > 0 separating
+  std::vector<double> elastic;                // U [J]
+  std::vector<double> force;                  // F_n [N]
+  std::vector<double> dissipation;            // damping and friction power [W]
   std::vector<Eigen::Vector2d> sleeve_force;  // (sleeves_ext + sleeves_int) on each sleeve [N]
-  double torque_in = 0.0;            // driver torque on the input shaft [N m]
-  double torque_out = 0.0;           // [N m], along the output's -z rotation
-  double housing_moment = 0.0;       // [N m], about +z
+  double torque_in = 0.0;                     // driver torque on the input shaft [N m]
+  double torque_out = 0.0;                    // [N m], along the output's -z rotation
+  double housing_moment = 0.0;                // [N m], about +z
   double power_in = 0.0, power_out = 0.0, power_dissipated = 0.0;  // [W]
 };
 
@@ -102,11 +101,11 @@ struct Evaluation {
 struct Workspace {
   explicit Workspace(const Model& m);
   Multibody::Scratch solver;
-  std::vector<double> force;         // (coordinates) applied forces and torques
-  std::vector<double> lambda;        // (constraints)
-  std::vector<double> residual;      // (constraints)
-  std::vector<int> hint;             // (external pairs) last nearest profile index
-  std::vector<char> hint_in_contact; // (external pairs) the hint was a contact
+  std::vector<double> force;          // (coordinates) applied forces and torques
+  std::vector<double> lambda;         // (constraints)
+  std::vector<double> residual;       // (constraints)
+  std::vector<int> hint;              // (external pairs) last nearest profile index
+  std::vector<char> hint_in_contact;  // (external pairs) the hint was a contact
 };
 
 // Driver angle, speed and acceleration at t (MODEL.md §5: STEP in speed, or linear).

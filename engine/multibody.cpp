@@ -1,10 +1,9 @@
 #include "engine/multibody.h"
 
+#include <Eigen/LU>  // Matrix3d::inverse
 #include <cassert>
 #include <cmath>
 #include <stdexcept>
-
-#include <Eigen/LU>  // Matrix3d::inverse
 
 #include "engine/detmath.h"
 
@@ -13,12 +12,13 @@ namespace cyclo {
 namespace {
 
 // d/dtheta (A(theta) w) = perp(A w).
-inline Eigen::Vector2d perp(const Eigen::Vector2d& w) { return {-w.y(), w.x()}; }
+inline Eigen::Vector2d perp(const Eigen::Vector2d& w) {
+  return {-w.y(), w.x()};
+}
 
 }  // namespace
 
-Multibody::Multibody(std::vector<BodyInertia> bodies, std::vector<Joint> joints,
-                     Stabilisation stab)
+Multibody::Multibody(std::vector<BodyInertia> bodies, std::vector<Joint> joints, Stabilisation stab)
     : joints_(std::move(joints)), stab_(stab) {
   const int nb = static_cast<int>(bodies.size());
   for (const BodyInertia& b : bodies) {
@@ -192,7 +192,8 @@ void Multibody::gammas(const double* q, const double* v, std::span<const DriverM
     if (j.kind == JointKind::driver) {
       const DriverMotion& d = drivers[driver_index_[ji]];
       g[0] = d.acceleration;
-      if (stabilised) g[0] -= stab_.alpha * (v[c + 2] - d.speed) + stab_.beta * (q[c + 2] - d.angle);
+      if (stabilised)
+        g[0] -= stab_.alpha * (v[c + 2] - d.speed) + stab_.beta * (q[c + 2] - d.angle);
       continue;
     }
     // C'' = 0 leaves the centripetal terms: gamma = A_c u_c w_c^2 - A_p u_p w_p^2.
@@ -248,22 +249,26 @@ void Multibody::factor(Scratch& s, bool static_trees) const {
 }
 
 void Multibody::solve(const double* q, const double* v, std::span<const DriverMotion> drivers,
-                      const double* force, double* acceleration, double* lambda,
-                      Scratch& s) const {
+                      const double* force, double* acceleration, double* lambda, Scratch& s) const {
   assert(static_cast<int>(drivers.size()) == driver_count_);
   jacobian(q, s);
   gammas(q, v, drivers, s);
   factor(s, false);
   // Right-hand side [F; gamma], per node.
   const int nb = bodies();
-  for (int b = 0; b < nb; ++b) s.x[b] = Eigen::Vector3d(force[3 * b], force[3 * b + 1], force[3 * b + 2]);
+  for (int b = 0; b < nb; ++b)
+    s.x[b] = Eigen::Vector3d(force[3 * b], force[3 * b + 1], force[3 * b + 2]);
   for (size_t i = nb; i < nodes_.size(); ++i) {
     const std::vector<int>& rows = nodes_[i].rows;
     s.x[i].setZero();
     for (size_t k = 0; k < rows.size(); ++k) s.x[i][k] = s.gamma[rows[k]];
   }
-  auto pivot = [&](int i) -> const Eigen::Matrix3d& { return static_[i] ? static_pivot_[i] : s.pivot[i]; };
-  auto factor = [&](int i) -> const Eigen::Matrix3d& { return static_[i] ? static_factor_[i] : s.factor[i]; };
+  auto pivot = [&](int i) -> const Eigen::Matrix3d& {
+    return static_[i] ? static_pivot_[i] : s.pivot[i];
+  };
+  auto factor = [&](int i) -> const Eigen::Matrix3d& {
+    return static_[i] ? static_factor_[i] : s.factor[i];
+  };
   for (int i : order_) {  // L y = b
     const int p = nodes_[i].parent;
     if (p >= 0) s.x[p].noalias() -= factor(i).transpose() * s.x[i];

@@ -15,10 +15,9 @@
 // build; a solve allocates nothing.
 #pragma once
 
+#include <Eigen/Core>
 #include <span>
 #include <vector>
-
-#include <Eigen/Core>
 
 namespace cyclo {
 
@@ -71,11 +70,11 @@ class Multibody {
   // Per-solve storage, sized once.
   struct Scratch {
     explicit Scratch(const Multibody& mb);
-    std::vector<double> jacobian;         // (constraints x 2 x 3) entries of D
-    std::vector<Eigen::Vector2d> arm;     // (joints x 2) child, parent A u [m]
-    std::vector<double> rotation;         // (bodies x 2) cos, sin of rotating bodies
+    std::vector<double> jacobian;      // (constraints x 2 x 3) entries of D
+    std::vector<Eigen::Vector2d> arm;  // (joints x 2) child, parent A u [m]
+    std::vector<double> rotation;      // (bodies x 2) cos, sin of rotating bodies
     // Per node of the elimination, 3 x 3 blocks (joint nodes padded).
-    std::vector<Eigen::Matrix3d> pivot;   // D_i, then its inverse
+    std::vector<Eigen::Matrix3d> pivot;     // D_i, then its inverse
     std::vector<Eigen::Matrix3d> coupling;  // H_(i, parent)
     std::vector<Eigen::Matrix3d> factor;    // J_i = D_i^-1 H_(i, parent)
     std::vector<Eigen::Vector3d> x;         // right-hand side, then solution
@@ -106,7 +105,7 @@ class Multibody {
   // A node of the elimination: a body (node index = body index) or a set of joint rows
   // (at most 3). Its edge to the parent joins a joint node and a body.
   struct Node {
-    int parent = -1;                // node index, -1 for a root
+    int parent = -1;  // node index, -1 for a root
     bool joint = false;
     std::vector<int> rows;          // joint node: its rows
     std::vector<int> edge_offsets;  // per row of the edge's joint node: its D entry on the
@@ -122,18 +121,18 @@ class Multibody {
   void factor(Scratch& s, bool static_trees) const;
 
   std::vector<Joint> joints_;
-  std::vector<double> mass_;          // (coordinates) m, m, I per body
-  std::vector<int> joint_row_;        // (joints)
-  std::vector<int> driver_index_;     // (joints) index into drivers, -1 for revolutes
+  std::vector<double> mass_;       // (coordinates) m, m, I per body
+  std::vector<int> joint_row_;     // (joints)
+  std::vector<int> driver_index_;  // (joints) index into drivers, -1 for revolutes
   std::vector<Row> rows_;
-  std::vector<int> rotating_;         // bodies carrying an off-centre joint point
-  std::vector<Node> nodes_;           // bodies first, then joint nodes
-  std::vector<int> order_;            // elimination order: every node before its parent
+  std::vector<int> rotating_;  // bodies carrying an off-centre joint point
+  std::vector<Node> nodes_;    // bodies first, then joint nodes
+  std::vector<int> order_;     // elimination order: every node before its parent
   // Trees whose Jacobian does not depend on the state (a body pinned at its centre) are
   // factored once, here.
-  std::vector<char> static_;                     // (nodes) 1 in a static tree
-  std::vector<Eigen::Matrix3d> static_pivot_;    // (nodes) D_i^-1 of static nodes
-  std::vector<Eigen::Matrix3d> static_factor_;   // (nodes) J_i of static nodes
+  std::vector<char> static_;                    // (nodes) 1 in a static tree
+  std::vector<Eigen::Matrix3d> static_pivot_;   // (nodes) D_i^-1 of static nodes
+  std::vector<Eigen::Matrix3d> static_factor_;  // (nodes) J_i of static nodes
   int driver_count_ = 0;
   Stabilisation stab_;
 };

@@ -19,22 +19,35 @@ std::string padded(int number, size_t width) {
 }  // namespace
 
 std::vector<std::string> channel_names(const Model& m) {
-  std::vector<std::string> names = {
-      "t",           "phi_in",           "omega_in",           "phi_out",
-      "omega_out",   "torque_in",        "torque_out",         "housing_moment",
-      "power_in",    "power_out",        "power_dissipated",   "energy_elastic",
-      "energy_dissipated", "energy_kinetic", "penetration_ext_max", "penetration_int_max",
-      "force_ext_max", "force_int_max"};
+  std::vector<std::string> names = {"t",
+                                    "phi_in",
+                                    "omega_in",
+                                    "phi_out",
+                                    "omega_out",
+                                    "torque_in",
+                                    "torque_out",
+                                    "housing_moment",
+                                    "power_in",
+                                    "power_out",
+                                    "power_dissipated",
+                                    "energy_elastic",
+                                    "energy_dissipated",
+                                    "energy_kinetic",
+                                    "penetration_ext_max",
+                                    "penetration_int_max",
+                                    "force_ext_max",
+                                    "force_int_max"};
   const size_t width = std::max<size_t>(2, std::to_string(m.sleeves_ext).size());
   for (int k = 0; k < m.sleeves_ext; ++k) names.push_back("force_ext_" + padded(k + 1, width));
   for (int j = 0; j < m.sleeves_int; ++j) names.push_back("force_int_" + std::to_string(j + 1));
-  static constexpr const char* kFields[kPairFields] = {"fn_",      "penetration_", "stiffness_",
-                                                       "vn_",      "elastic_",     "dissipated_"};
+  static constexpr const char* kFields[kPairFields] = {"fn_", "penetration_", "stiffness_",
+                                                       "vn_", "elastic_",     "dissipated_"};
   auto pair = [&](const std::string& suffix) {
     for (const char* f : kFields) names.push_back(f + suffix);
   };
   for (int w = 0; w < kWheels; ++w)
-    for (int k = 0; k < m.sleeves_ext; ++k) pair("w" + std::to_string(w + 1) + "_" + padded(k + 1, width));
+    for (int k = 0; k < m.sleeves_ext; ++k)
+      pair("w" + std::to_string(w + 1) + "_" + padded(k + 1, width));
   for (int w = 0; w < kWheels; ++w)
     for (int j = 0; j < m.sleeves_int; ++j)
       pair("w" + std::to_string(w + 1) + "_i" + std::to_string(j + 1));
@@ -123,7 +136,8 @@ void Recorder::step(double t, double h, const Eigen::VectorXd& y,
   row_[kPowerOut] = power_out;
   // Dissipated energy: trapezoid over the stage-averaged powers of consecutive steps (eq. 22).
   row_[kEnergyDissipated] =
-      h == 0.0 ? 0.0 : row_[kEnergyDissipated] + 0.5 * (row_[kPowerDissipated] + power_dissipated) * h;
+      h == 0.0 ? 0.0
+               : row_[kEnergyDissipated] + 0.5 * (row_[kPowerDissipated] + power_dissipated) * h;
   row_[kPowerDissipated] = power_dissipated;
   // End-of-step values; a pair's dissipated energy restarts when its contact does.
   for (int p = 0; p < m_.pairs(); ++p) {
@@ -159,7 +173,9 @@ void MetricsAccumulator::Statistic::add(double w, double x) {
 }
 
 MetricsAccumulator::MetricsAccumulator(const Model& m, const Recorder& r)
-    : m_(m), r_(r), window_begin_(m.options.metrics.window[0]),
+    : m_(m),
+      r_(r),
+      window_begin_(m.options.metrics.window[0]),
       window_end_(m.options.metrics.window[1]) {}
 
 void MetricsAccumulator::add(std::span<const double> row, double h, const Evaluation& end,

@@ -10,12 +10,11 @@
 // step. The channel table, with units, is in engine/simulate.h.
 #pragma once
 
+#include <Eigen/Core>
 #include <optional>
 #include <span>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 namespace cyclo {
 
@@ -67,11 +66,11 @@ class Recorder {
   void fill_maxima();
 
   const Model& m_;
-  int force0_ = 0, pair0_ = 0;     // first force_ext and first pair column
-  std::vector<double> row_;        // (channels)
-  std::vector<double> pair_power_;        // (pairs) last step's dissipated power [W]
-  std::vector<double> pair_dissipated_;   // (pairs) energy of the current contact [J]
-  std::vector<char> pair_contact_;        // (pairs) in contact at the last row
+  int force0_ = 0, pair0_ = 0;           // first force_ext and first pair column
+  std::vector<double> row_;              // (channels)
+  std::vector<double> pair_power_;       // (pairs) last step's dissipated power [W]
+  std::vector<double> pair_dissipated_;  // (pairs) energy of the current contact [J]
+  std::vector<char> pair_contact_;       // (pairs) in contact at the last row
 };
 
 // The metrics of metric_names() (engine/simulate.h), accumulated row by row.
@@ -96,8 +95,8 @@ class MetricsAccumulator {
   double window_begin_, window_end_;
   Statistic omega_in_, omega_out_, torque_out_, torque_in_, power_in_, power_out_, housing_;
   int rows_ = 0;  // in the window
-  double peak_elastic_ = 0.0, peak_dissipated_ = 0.0, peak_force_ext_ = 0.0,
-         peak_force_int_ = 0.0, peak_penetration_ext_ = 0.0, peak_penetration_int_ = 0.0;
+  double peak_elastic_ = 0.0, peak_dissipated_ = 0.0, peak_force_ext_ = 0.0, peak_force_int_ = 0.0,
+         peak_penetration_ext_ = 0.0, peak_penetration_int_ = 0.0;
   double stiffness_min_ = 0.0, stiffness_max_ = 0.0;
   long contacts_ = 0, bounded_ = 0;
   // Trapezoid integrals of the recorded powers over the window [J].

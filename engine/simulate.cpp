@@ -32,16 +32,33 @@ std::shared_ptr<const Model> build_model(const Case& c) {
 }
 
 std::span<const std::string_view> metric_names() {
-  static constexpr std::string_view kNames[] = {
-      "converged",           "convergence_time",      "speed_ratio",
-      "torque_out_mean",     "torque_out_std",        "torque_out_min",
-      "torque_out_max",      "torque_out_p2p",        "torque_out_rms",
-      "torque_in_mean",      "torque_in_std",         "torque_in_p2p",
-      "efficiency",          "housing_moment_mean",   "energy_elastic_peak",
-      "energy_dissipated_peak", "energy_balance_error", "force_ext_peak",
-      "force_int_peak",      "penetration_ext_peak",  "penetration_int_peak",
-      "stiffness_min",       "stiffness_max",         "radius_bounded_share",
-      "constraint_violation_max", "steps",            "rejected_steps"};
+  static constexpr std::string_view kNames[] = {"converged",
+                                                "convergence_time",
+                                                "speed_ratio",
+                                                "torque_out_mean",
+                                                "torque_out_std",
+                                                "torque_out_min",
+                                                "torque_out_max",
+                                                "torque_out_p2p",
+                                                "torque_out_rms",
+                                                "torque_in_mean",
+                                                "torque_in_std",
+                                                "torque_in_p2p",
+                                                "efficiency",
+                                                "housing_moment_mean",
+                                                "energy_elastic_peak",
+                                                "energy_dissipated_peak",
+                                                "energy_balance_error",
+                                                "force_ext_peak",
+                                                "force_int_peak",
+                                                "penetration_ext_peak",
+                                                "penetration_int_peak",
+                                                "stiffness_min",
+                                                "stiffness_max",
+                                                "radius_bounded_share",
+                                                "constraint_violation_max",
+                                                "steps",
+                                                "rejected_steps"};
   return kNames;
 }
 
@@ -85,7 +102,8 @@ std::string pair_name(const Model& m, int p) {
   const int n_ext = kWheels * m.sleeves_ext;
   char buf[48];
   if (p < n_ext)
-    std::snprintf(buf, sizeof buf, "wheel %d sleeve %02d", p / m.sleeves_ext + 1, p % m.sleeves_ext + 1);
+    std::snprintf(buf, sizeof buf, "wheel %d sleeve %02d", p / m.sleeves_ext + 1,
+                  p % m.sleeves_ext + 1);
   else
     std::snprintf(buf, sizeof buf, "wheel %d sleeve i%d", (p - n_ext) / m.sleeves_int + 1,
                   (p - n_ext) % m.sleeves_int + 1);
@@ -102,7 +120,8 @@ std::string failure(const Model& m, const Recorder& rec, std::span<const std::st
   const double pen_fail = m.options.failure.penetration;
   for (int p = 0; p < m.pairs(); ++p)
     if (end.penetration[p] > pen_fail)
-      return format("penetration %.3g m > %.3g m at ", end.penetration[p], pen_fail) + pair_name(m, p);
+      return format("penetration %.3g m > %.3g m at ", end.penetration[p], pen_fail) +
+             pair_name(m, p);
   const double half_lobe = dm::pi / m.lobes;
   for (int w = 0; w < kWheels; ++w) {
     const double lag = wheel_lag(m, w, y);
@@ -113,7 +132,8 @@ std::string failure(const Model& m, const Recorder& rec, std::span<const std::st
   const double force_fail = m.options.failure.force;
   for (int p = 0; p < m.pairs(); ++p) {
     const double f = row[rec.pair_column(p, kFn)];
-    if (f > force_fail) return format("contact force %.3g N > %.3g N at ", f, force_fail) + pair_name(m, p);
+    if (f > force_fail)
+      return format("contact force %.3g N > %.3g N at ", f, force_fail) + pair_name(m, p);
   }
   return {};
 }

@@ -78,9 +78,9 @@ class SeriesSink {
 };
 
 struct RunControl {
-  int every = 10;                                   // decimation of rows sent to sink [steps]
-  SeriesSink* sink = nullptr;                       // none: only metrics
-  const std::atomic<bool>* stop = nullptr;          // set by another thread to abandon the run
+  int every = 10;                           // decimation of rows sent to sink [steps]
+  SeriesSink* sink = nullptr;               // none: only metrics
+  const std::atomic<bool>* stop = nullptr;  // set by another thread to abandon the run
   std::optional<std::chrono::steady_clock::time_point> deadline;  // wall-clock limit
   // Called now and then with the simulated time [s]; for progress lines.
   std::function<void(double t)> progress;
@@ -95,11 +95,11 @@ enum class Termination {
 
 struct SimulationResult {
   Termination termination = Termination::completed;
-  double end_time = 0.0;                        // [s] last recorded time (= convergence time)
-  std::string failure_reason;                   // empty unless diverged/stopped/timed out
-  std::vector<std::optional<double>> metrics;   // one per metric_names(); nullopt = undefined
-  std::string series_sha256;                    // hex SHA-256 of every value of every step
-  double wall_time = 0.0;                       // [s], provenance, not a metric
+  double end_time = 0.0;                       // [s] last recorded time (= convergence time)
+  std::string failure_reason;                  // empty unless diverged/stopped/timed out
+  std::vector<std::optional<double>> metrics;  // one per metric_names(); nullopt = undefined
+  std::string series_sha256;                   // hex SHA-256 of every value of every step
+  double wall_time = 0.0;                      // [s], provenance, not a metric
   std::optional<double> metric(std::string_view name) const;
 };
 

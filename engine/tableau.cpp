@@ -50,9 +50,9 @@ Tableau dormand_prince() {
   t.a[5] = {9017.0 / 3168.0, -355.0 / 33.0, 46732.0 / 5247.0, 49.0 / 176.0, -5103.0 / 18656.0};
   t.a[6] = {35.0 / 384.0, 0.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0};
   t.b = t.a[6];
-  const std::array<double, 7> b_hat = {5179.0 / 57600.0,    0.0,           7571.0 / 16695.0,
-                                       393.0 / 640.0,       -92097.0 / 339200.0,
-                                       187.0 / 2100.0,      1.0 / 40.0};
+  const std::array<double, 7> b_hat = {
+      5179.0 / 57600.0, 0.0,       7571.0 / 16695.0, 393.0 / 640.0, -92097.0 / 339200.0,
+      187.0 / 2100.0,   1.0 / 40.0};
   for (int i = 0; i < 7; ++i) t.b_error[i] = t.b[i] - b_hat[i];
   return t;
 }
@@ -73,10 +73,14 @@ const Tableau& tableau(Integrator integrator) {
   static const Tableau rk2 = heun(), rk2m = midpoint(), rk4 = classic_rk4(),
                        dopri5 = dormand_prince();
   switch (integrator) {
-    case Integrator::rk2: return rk2;
-    case Integrator::rk2_midpoint: return rk2m;
-    case Integrator::rk4: return rk4;
-    case Integrator::dopri5: return dopri5;
+    case Integrator::rk2:
+      return rk2;
+    case Integrator::rk2_midpoint:
+      return rk2m;
+    case Integrator::rk4:
+      return rk4;
+    case Integrator::dopri5:
+      return dopri5;
   }
   return rk2;
 }
@@ -85,8 +89,8 @@ RkWorkspace::RkWorkspace(int n) : y_stage(n), error(n) {
   for (auto& v : k) v.resize(n);
 }
 
-void rk_step(const Tableau& tab, OdeSystem& system, double t, double h,
-             const Eigen::VectorXd& y, Eigen::VectorXd& y_new, RkWorkspace& ws) {
+void rk_step(const Tableau& tab, OdeSystem& system, double t, double h, const Eigen::VectorXd& y,
+             Eigen::VectorXd& y_new, RkWorkspace& ws) {
   const int s = tab.stages;
   for (int i = 1; i < s; ++i) {
     combine(y, h, std::span(tab.a[i]).first(i), ws.k, ws.y_stage);
@@ -108,8 +112,8 @@ StepAttempt attempt_step(const Tableau& tab, OdeSystem& system, double t, double
   const double err = error_norm(ws.error, y, y_new, control.rtol, control.atol);
   const bool accepted = err <= 1.0;  // false for NaN
   const double proposed = std::isfinite(err) ? next_step_size(h, err, tab.order) : 0.2 * h;
-  return {accepted, err, std::clamp(accepted ? proposed : std::min(proposed, h), control.dt_min,
-                                    control.dt_max)};
+  return {accepted, err,
+          std::clamp(accepted ? proposed : std::min(proposed, h), control.dt_min, control.dt_max)};
 }
 
 double error_norm(const Eigen::VectorXd& error, const Eigen::VectorXd& y,

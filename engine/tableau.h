@@ -4,10 +4,9 @@
 // index, so it can keep that stage's forces for the b-weighted averages of MODEL.md §6.
 #pragma once
 
+#include <Eigen/Core>
 #include <array>
 #include <span>
-
-#include <Eigen/Core>
 
 #include "engine/case.h"
 
@@ -16,7 +15,7 @@ namespace cyclo {
 struct Tableau {
   static constexpr int kMaxStages = 7;
   int stages = 0;
-  int order = 0;  // of the solution weights b
+  int order = 0;                                               // of the solution weights b
   std::array<std::array<double, kMaxStages>, kMaxStages> a{};  // a[i][j], j < i
   std::array<double, kMaxStages> b{};                          // solution weights
   std::array<double, kMaxStages> b_error{};  // b - b_hat of the embedded pair; 0 if none
@@ -31,23 +30,22 @@ const Tableau& tableau(Integrator integrator);
 class OdeSystem {
  public:
   virtual ~OdeSystem() = default;
-  virtual void derivative(int stage, double t, const Eigen::VectorXd& y,
-                          Eigen::VectorXd& dydt) = 0;
+  virtual void derivative(int stage, double t, const Eigen::VectorXd& y, Eigen::VectorXd& dydt) = 0;
 };
 
 // Scratch of one RK integration, sized once for n unknowns.
 struct RkWorkspace {
   explicit RkWorkspace(int n = 0);
   std::array<Eigen::VectorXd, Tableau::kMaxStages> k;  // (stages, n) stage derivatives
-  Eigen::VectorXd y_stage;                              // (n)
-  Eigen::VectorXd error;                                // (n) local error estimate
+  Eigen::VectorXd y_stage;                             // (n)
+  Eigen::VectorXd error;                               // (n) local error estimate
 };
 
 // One step from (t, y) of size h into y_new. k[0] must already hold f(t, y) (evaluated by
 // the caller with stage 0, or carried over from the last stage by fsal). Stages 1.. are
 // evaluated here. With an embedded pair, ws.error holds the local error estimate.
-void rk_step(const Tableau& tab, OdeSystem& system, double t, double h,
-             const Eigen::VectorXd& y, Eigen::VectorXd& y_new, RkWorkspace& ws);
+void rk_step(const Tableau& tab, OdeSystem& system, double t, double h, const Eigen::VectorXd& y,
+             Eigen::VectorXd& y_new, RkWorkspace& ws);
 
 // One attempt of size h. Fixed-step tableaux always accept. Embedded pairs accept when the
 // error norm is <= 1 (a non-finite norm rejects) and propose the next size, bounded to

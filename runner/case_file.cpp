@@ -368,25 +368,21 @@ bool is_numeric_key(int k) {
 }
 
 std::pair<uint64_t, uint64_t> case_fingerprint(const Case& c) {
-  // Two independent 64-bit mixes of every member's bits (splitmix64 finalizer).
+  // Two multiply-xor lanes over every member's bits, finished by a splitmix64 mix: cheap,
+  // since a sweep of 10^6 jobs fingerprints each one. (Output keys are included: a study
+  // cannot sweep them, so they never tell its jobs apart.)
   uint64_t a = 0x9e3779b97f4a7c15ull, b = 0xbf58476d1ce4e5b9ull;
-  auto mix = [](uint64_t z) {
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-    return z ^ (z >> 31);
-  };
   auto add = [&](uint64_t v) {
-    a = mix(a ^ v) + 0x632be59bd9b4e019ull;
-    b = mix(b + v * 0xff51afd7ed558ccdull) ^ a;
+    a = (a ^ v) * 0xff51afd7ed558ccdull;
+    b = ((b + v) * 0xc4ceb9fe1a85ec53ull) ^ (b >> 29);
   };
   auto add_double = [&](double d) {
     uint64_t bits;
     std::memcpy(&bits, &d, sizeof bits);
     add(bits);
   };
-  for_each_key(c, [&](std::string_view key, const auto& m) {
+  for_each_key(c, [&](std::string_view, const auto& m) {
     using T = std::decay_t<decltype(m)>;
-    if (is_output_key(key)) return;
     if constexpr (std::is_same_v<T, double>) {
       add_double(m);
     } else if constexpr (std::is_same_v<T, std::optional<double>>) {
@@ -398,7 +394,12 @@ std::pair<uint64_t, uint64_t> case_fingerprint(const Case& c) {
       add(static_cast<uint64_t>(m));
     }
   });
-  return {a, b};
+  auto finish = [](uint64_t z) {
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+    return z ^ (z >> 31);
+  };
+  return {finish(a), finish(b ^ a)};
 }
 
 }  // namespace cyclo

@@ -91,7 +91,8 @@ void copy_key(const Case& from, Case& to, int k);
 std::string assign_number(Case& c, int k, double x);
 // True when key k holds a number (so that generators such as linspace apply to it).
 bool is_numeric_key(int k);
-// A 128-bit fingerprint of every value of the case but output.*: equal for equal cases.
+// A 128-bit fingerprint of every value of the case: equal for equal cases (for telling
+// the jobs of one study apart; the job id is job_hash()).
 std::pair<uint64_t, uint64_t> case_fingerprint(const Case& c);
 
 }  // namespace cyclo

@@ -4,18 +4,18 @@
 // Writes a Slurm job array that runs the study as N shards (task I: `cyclo run --shard I/N`
 // into node-local scratch, then copied to DIR) and a merge job that depends on the array
 // (`cyclo merge OUT.db DIR/results.shard-*-of-N.db`); --submit submits both.
+#include <fmt/format.h>
 #include <spdlog/spdlog.h>
+#include <sys/wait.h>
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <array>
 #include <cctype>
-#include <cstring>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
-#include <fmt/format.h>
 #include <regex>
-#include <sys/wait.h>
 
 #include "runner/build_info.h"
 #include "runner/commands.h"
@@ -107,8 +107,8 @@ std::string array_script(const Plan& p) {
       "# The cyclo binary, the study and its case file, and {} must be\n"
       "# reachable from the compute nodes at these paths; do not rebuild cyclo before the tasks\n"
       "# have run (a job records the commit that computed it).\n",
-      p.name, p.jobs, p.tasks, p.tasks == 1 ? "" : "s", written_by(), p.tasks, p.tasks,
-      p.out_dir, shard_file(p, "I"), p.db, self, merge, self, p.out_dir);
+      p.name, p.jobs, p.tasks, p.tasks == 1 ? "" : "s", written_by(), p.tasks, p.tasks, p.out_dir,
+      shard_file(p, "I"), p.db, self, merge, self, p.out_dir);
   s += fmt::format("#SBATCH --job-name=cyclo-{}\n#SBATCH --array=0-{}\n", p.name, p.tasks - 1);
   s += common_directives(p, p.cpus, p.out_dir + "/slurm-" + p.name + "-%A_%a.out");
   s += "#SBATCH --signal=B:USR1@120\n";
@@ -149,6 +149,7 @@ done
 if [ -f "$scratch/$shard" ]; then
   if [ -s "$scratch/$shard-wal" ]; then
     # cyclo was killed with the database open: fold its write-ahead log into a clean copy.
+    echo "cyclo: the shard was left open: folding its write-ahead log in"
     "$cyclo" merge "$scratch/clean.db" "$scratch/$shard" >/dev/null || exit 1
     rm -f "$scratch/$shard" "$scratch/$shard-wal" "$scratch/$shard-shm"
     mv "$scratch/clean.db" "$scratch/$shard" || exit 1
@@ -201,8 +202,7 @@ fi
 [ -f "$db" ] && "$cyclo" status --db "$db" --study {}
 exit "$rc"
 )",
-                   sh(p.exe), sh(p.out_dir), sh(p.db), p.tasks, p.tasks, p.tasks,
-                   array, p.name);
+                   sh(p.exe), sh(p.out_dir), sh(p.db), p.tasks, p.tasks, p.tasks, array, p.name);
   return s;
 }
 
@@ -246,7 +246,8 @@ void check_time(const std::string& t) {
 void check_partition(const std::string& p) {
   static const std::regex kPartition(R"([A-Za-z0-9_.,-]+)");
   if (!p.empty() && !std::regex_match(p, kPartition))
-    throw InputError(fmt::format("--partition {}: expected a partition name (or names, with commas)", p));
+    throw InputError(
+        fmt::format("--partition {}: expected a partition name (or names, with commas)", p));
 }
 
 std::string absolute(const std::string& path) {
@@ -276,7 +277,8 @@ Plan make_plan(const SlurmArgs& a) {
   static const std::regex kShard(R"(results\.shard-\d+-of-\d+\.db)");
   if (fs::path(p.db).parent_path() == fs::path(p.out_dir) &&
       std::regex_match(fs::path(p.db).filename().string(), kShard))
-    throw InputError(fmt::format("--db {}: that is the name of a shard; name the merged database otherwise", a.db));
+    throw InputError(fmt::format(
+        "--db {}: that is the name of a shard; name the merged database otherwise", p.db));
   if (!a.output.empty() && a.output != "-") {
     p.array_file = absolute(a.output);
     p.merge_file = merge_file_for(p.array_file);
@@ -305,9 +307,10 @@ std::string sbatch(const std::string& args) {
   const auto [code, out] = capture(command);
   const std::string id = out.substr(0, out.find_first_of(";\n"));
   if (code != 0 || id.empty() || !std::all_of(id.begin(), id.end(), ::isdigit))
-    throw InputError(fmt::format("{} failed (exit {}{}); is Slurm installed here (and SLURM_CONF "
-                                 "set, where the site needs it)?",
-                                 command, code, out.empty() ? "" : ", output: " + out));
+    throw InputError(
+        fmt::format("{} failed (exit {}{}); is Slurm installed here (and SLURM_CONF "
+                    "set, where the site needs it)?",
+                    command, code, out.empty() ? "" : ", output: " + out));
   return id;
 }
 
@@ -320,16 +323,20 @@ int run_slurm(const SlurmArgs& a) {
   if (p.array_file.empty()) {
     // Both scripts on standard output: the array script ends with `exit`, so that piping it
     // all to sbatch submits the array alone.
-    write_output("", array + "\n# ---- the merge job: save it as a file of its own, submit it "
-                                 "after the array (see above) ----\n" + merge);
+    write_output("", array +
+                         "\n# ---- the merge job: save it as a file of its own, submit it "
+                         "after the array (see above) ----\n" +
+                         merge);
     return kExitOk;
   }
   write_output(p.array_file, array);
   write_output(p.merge_file, merge);
   if (!a.submit) {
-    fmt::print("wrote {} (a job array of {} tasks for {} jobs) and {} (its merge job); submit with:\n"
-               "  jid=$(sbatch --parsable {}) && sbatch --dependency=afterany:$jid {}\n",
-               p.array_file, p.tasks, p.jobs, p.merge_file, sh(p.array_file), sh(p.merge_file));
+    fmt::print(
+        "wrote {} (a job array of {} task{} for {} jobs) and {} (its merge job); submit with:\n"
+        "  jid=$(sbatch --parsable {}) && sbatch --dependency=afterany:$jid {}\n",
+        p.array_file, p.tasks, p.tasks == 1 ? "" : "s", p.jobs, p.merge_file, sh(p.array_file),
+        sh(p.merge_file));
     return kExitOk;
   }
   const std::string array_id = sbatch(sh(p.array_file));
@@ -337,14 +344,15 @@ int run_slurm(const SlurmArgs& a) {
   try {
     merge_id = sbatch("--dependency=afterany:" + array_id + " " + sh(p.merge_file));
   } catch (const InputError& e) {
-    throw InputError(fmt::format("array job {} is submitted, but not its merge job: {}\nsubmit "
-                                 "it with: sbatch --dependency=afterany:{} {}",
-                                 array_id, e.what(), array_id, sh(p.merge_file)));
+    throw InputError(
+        fmt::format("array job {} is submitted, but not its merge job: {}\nsubmit "
+                    "it with: sbatch --dependency=afterany:{} {}",
+                    array_id, e.what(), array_id, sh(p.merge_file)));
   }
-  fmt::print("submitted array job {} ({} tasks for {} jobs, shards into {}) and merge job {} "
-             "(afterany:{}, into {})\nscripts: {} {}\n",
-             array_id, p.tasks, p.jobs, p.out_dir, merge_id, array_id, p.db, p.array_file,
-             p.merge_file);
+  fmt::print(
+      "submitted array job {} ({} tasks for {} jobs, shards into {}) and merge job {} "
+      "(afterany:{}, into {})\nscripts: {} {}\n",
+      array_id, p.tasks, p.jobs, p.out_dir, merge_id, array_id, p.db, p.array_file, p.merge_file);
   return kExitOk;
 }
 
@@ -353,25 +361,28 @@ int run_slurm(const SlurmArgs& a) {
 void setup_slurm(CLI::App& sub, Action& action) {
   auto a = std::make_shared<SlurmArgs>();
   sub.add_option("study", a->study, "Study file (YAML), e.g. studies/demo.yaml")->required();
-  sub.add_option("--tasks", a->tasks, "Array tasks, i.e. shards (default: one per job, at most 1000)")
+  sub.add_option("--tasks", a->tasks,
+                 "Array tasks, i.e. shards (default: one per job, at most 1000)")
       ->check(CLI::PositiveNumber);
   sub.add_option("--jobs-per-task", a->jobs_per_task,
                  "Jobs per array task instead: ceil(jobs / K) tasks")
       ->check(CLI::PositiveNumber);
   sub.add_option("--partition", a->partition, "Slurm partition (default: the cluster's default)");
-  sub.add_option("--time", a->time, "Time limit of each task, as Slurm writes it: e.g. 30, 2:00:00, 1-12");
-  sub.add_option("--cpus-per-task", a->cpus, "CPUs per task = simulations at a time in it (default 1)")
+  sub.add_option("--time", a->time,
+                 "Time limit of each task, as Slurm writes it: 30, 2:00:00, 1-12");
+  sub.add_option("--cpus-per-task", a->cpus,
+                 "CPUs per task = simulations at a time in it (default 1)")
       ->check(CLI::PositiveNumber);
-  sub.add_option("--db", a->db,
-                 "The merged database (default: the study's db:, else results.db)");
-  sub.add_option("--out-dir", a->out_dir,
-                 "Where the tasks copy their shards and logs (default: the directory of --db)");
-  sub.add_option("-o,--output", a->output,
-                 "Write the array script to FILE and the merge job beside it (FILE.merge...) "
-                 "instead of printing both");
+  sub.add_option("--db", a->db, "The merged database (default: the study's db:, else results.db)")
+      ->type_name("FILE");
+  sub.add_option("--out-dir", a->out_dir, "Where the shards and logs go (default: beside --db)")
+      ->type_name("DIR");
+  sub.add_option(
+         "-o,--output", a->output,
+         "Write the array script to FILE, its merge job beside (run.sbatch: run.merge.sbatch)")
+      ->type_name("FILE");
   sub.add_flag("--submit", a->submit,
-               "Submit the array and its merge job with sbatch (scripts written to the out-dir "
-               "unless -o) and print their job ids");
+               "Submit both with sbatch, print the job ids (scripts kept in the out-dir or -o)");
   sub.add_option("--set", a->sets, "Override a case value for every job: KEY=VALUE")
       ->type_name("KEY=VALUE");
   sub.footer(

@@ -24,9 +24,6 @@ void setup_merge(CLI::App& sub, Action& action);
 void setup_export(CLI::App& sub, Action& action);
 void setup_slurm(CLI::App& sub, Action& action);
 
-// For a command whose issue has not landed: says so, exit 2.
-void setup_pending(CLI::App& sub, Action& action);
-
 int run_cli(int argc, char** argv);
 
 }  // namespace cyclo

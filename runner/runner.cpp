@@ -24,9 +24,10 @@ std::atomic<bool> g_interrupted{false};
 
 namespace {
 
-extern "C" void on_sigint(int) {
+// Ctrl-C, or SIGTERM (Slurm's scancel, a time limit): stop as cleanly as possible.
+extern "C" void on_interrupt(int sig) {
   g_interrupted = true;
-  std::signal(SIGINT, SIG_DFL);  // a second Ctrl-C ends the process at once
+  std::signal(sig, SIG_DFL);  // a second one ends the process at once
 }
 
 struct Todo {
@@ -153,7 +154,8 @@ RunSummary run_study(const Study& study, ResultsDb& db, const RunOptions& option
   if (todo.empty()) return sum;
 
   g_interrupted = false;
-  auto previous = std::signal(SIGINT, on_sigint);
+  auto previous_int = std::signal(SIGINT, on_interrupt);
+  auto previous_term = std::signal(SIGTERM, on_interrupt);
   Writer writer(db, current_provenance(options.threads));
   Progress progress(sum.to_run);
   std::atomic<size_t> next{0};
@@ -179,7 +181,8 @@ RunSummary run_study(const Study& study, ResultsDb& db, const RunOptions& option
   }
   progress.finish();
   writer.finish();
-  std::signal(SIGINT, previous);
+  std::signal(SIGINT, previous_int);
+  std::signal(SIGTERM, previous_term);
   sum.done = done, sum.diverged = diverged, sum.failed = failed;
   sum.interrupted = g_interrupted;
   return sum;

@@ -34,7 +34,7 @@ struct RunSummary {
   bool interrupted = false;
 };
 
-// Set by the SIGINT handler that run_study installs; jobs in flight are abandoned.
+// Set by the SIGINT/SIGTERM handler that run_study installs; jobs in flight are abandoned.
 extern std::atomic<bool> g_interrupted;
 
 RunSummary run_study(const Study& study, ResultsDb& db, const RunOptions& options);

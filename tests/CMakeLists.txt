@@ -28,3 +28,10 @@ set_tests_properties(plot PROPERTIES TIMEOUT 300 LABELS python
 # The nightly study against its golden file: cross-machine reproducibility (MODEL.md §9).
 add_test(NAME nightly_golden COMMAND cyclo repro --golden ${PROJECT_SOURCE_DIR}/studies/nightly/golden.csv)
 set_tests_properties(nightly_golden PROPERTIES TIMEOUT 600 LABELS slow)
+
+# End to end on a real Slurm: a private single-node cluster (installs slurm-wlm and munge
+# when missing, needs root; exit 77 = skipped), a job array and its merge job.
+add_test(NAME slurm_integration
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm/integration.sh $<TARGET_FILE:cyclo>)
+set_tests_properties(slurm_integration PROPERTIES LABELS slow SKIP_RETURN_CODE 77 TIMEOUT 900
+                     RUN_SERIAL TRUE)

@@ -1,7 +1,9 @@
 // The cyclo command as a user meets it: help, version, bad usage, exit codes.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <string>
 
@@ -62,4 +64,37 @@ TEST(Cli, ProfileRefusesBadCaseWithItsPlace) {
             std::string::npos)
       << o.out;
   EXPECT_EQ(cyclo("profile /nonexistent.yaml").code, 2);
+}
+
+TEST(Cli, ProfileWritesOneRowPerPointWithItsColumns) {
+  const std::string paper = std::string(CYCLO_SOURCE_DIR) + "/studies/cases/paper.yaml";
+  const std::string csv = testing::TempDir() + "/cyclo-profile.csv";
+  const Output o = cyclo("profile " + paper + " --set profile.points=600 -o " + csv);
+  ASSERT_EQ(o.code, 0) << o.out;
+  // The summary names N, the length of eq. 1's closed curve and the concave share.
+  EXPECT_NE(o.out.find("profile: 600 points (arc_length, curvature fd), length 0.415426 m"), std::string::npos)
+      << o.out;
+  FILE* f = fopen(csv.c_str(), "r");
+  ASSERT_NE(f, nullptr);
+  char line[512];
+  ASSERT_NE(fgets(line, sizeof line, f), nullptr);
+  EXPECT_STREQ(line, "i,t,x,y,s,R,R_exact\n");
+  int rows = 0;
+  double last_s = -1, r_min = 1, r_max = 0;
+  while (fgets(line, sizeof line, f)) {
+    int i;
+    double t, x, y, s, R, R_exact;
+    ASSERT_EQ(sscanf(line, "%d,%lf,%lf,%lf,%lf,%lf,%lf", &i, &t, &x, &y, &s, &R, &R_exact), 7) << line;
+    EXPECT_EQ(i, rows++);
+    EXPECT_GT(s, last_s);  // arc length grows along the profile
+    last_s = s;
+    const double r = std::sqrt(x * x + y * y);
+    r_min = std::min(r_min, r), r_max = std::max(r_max, r);
+    EXPECT_LE(std::fabs(R), 1.0);  // bounded by stiffness.r_max
+  }
+  fclose(f);
+  EXPECT_EQ(rows, 600);
+  // The wheel's radius runs between the pit and the lobe tip (MODEL.md §1).
+  EXPECT_NEAR(r_min, 0.0552, 2e-5);
+  EXPECT_NEAR(r_max, 0.0608, 2e-6);
 }

@@ -24,9 +24,9 @@ TEST(Step, CubicBetweenBounds) {
 
 std::vector<NormalLaw> every_law() {
   std::vector<NormalLaw> laws;
-  for (ContactLaw l : {ContactLaw::impact, ContactLaw::hunt_crossley,
-                       ContactLaw::lankarani_nikravesh, ContactLaw::flores,
-                       ContactLaw::kelvin_voigt}) {
+  for (ContactLaw l :
+       {ContactLaw::impact, ContactLaw::hunt_crossley, ContactLaw::lankarani_nikravesh,
+        ContactLaw::flores, ContactLaw::kelvin_voigt}) {
     NormalLaw law;
     law.law = l;
     law.hunt_crossley_alpha = 0.5;
@@ -152,7 +152,8 @@ TEST(Restitution, KelvinVoigtIsTheDampedOscillator) {
   // The clamp releases the mass where k delta + c delta_dot = 0, just before delta = 0:
   // delta(t) = v/w_d e^(-zeta w t) sin(w_d t) gives that instant and the exit speed.
   const double wd = omega * std::sqrt(1 - zeta * zeta);
-  const double phase = M_PI - std::atan(2 * zeta * std::sqrt(1 - zeta * zeta) / (1 - 2 * zeta * zeta));
+  const double phase =
+      M_PI - std::atan(2 * zeta * std::sqrt(1 - zeta * zeta) / (1 - 2 * zeta * zeta));
   const double t = phase / wd;
   const double clamped =
       -std::exp(-zeta * omega * t) * (std::cos(phase) - zeta * omega / wd * std::sin(phase));
@@ -190,7 +191,9 @@ TEST(Restitution, ImpactLosesOnlyWithDamping) {
 
 // ---- stiffness -------------------------------------------------------------------------
 
-StiffnessLaw steel() { return stiffness_law(StiffnessOptions{}); }
+StiffnessLaw steel() {
+  return stiffness_law(StiffnessOptions{});
+}
 
 TEST(Stiffness, HertzFormula) {
   const StiffnessLaw law = steel();
@@ -264,7 +267,7 @@ TEST(Friction, RampedCoulomb) {
 
 // ---- search ----------------------------------------------------------------------------
 
-TEST(Search, PseudoAngleIsMonotone) {
+TEST(DeepestPoint, PseudoAngleIsMonotone) {
   double previous = -1.0;
   for (int i = 0; i < 1000; ++i) {
     const double a = 2 * M_PI * i / 1000;
@@ -304,9 +307,11 @@ void expect_window_equals_brute(const ProfileOptions& options) {
   }
 }
 
-TEST(Search, WindowEqualsBruteArcLength) { expect_window_equals_brute(ProfileOptions{}); }
+TEST(DeepestPoint, WindowEqualsBruteArcLength) {
+  expect_window_equals_brute(ProfileOptions{});
+}
 
-TEST(Search, WindowEqualsBruteParametric) {
+TEST(DeepestPoint, WindowEqualsBruteParametric) {
   ProfileOptions p;
   p.discretization = Discretization::parametric;
   p.curvature = CurvatureMethod::circle3;

@@ -45,8 +45,8 @@ double observed_order(Integrator integrator, int n) {
 }
 
 TEST(Tableau, ConsistencyConditions) {
-  for (Integrator i : {Integrator::rk2, Integrator::rk2_midpoint, Integrator::rk4,
-                       Integrator::dopri5}) {
+  for (Integrator i :
+       {Integrator::rk2, Integrator::rk2_midpoint, Integrator::rk4, Integrator::dopri5}) {
     const Tableau& t = tableau(i);
     double sum_b = 0.0, sum_bc = 0.0;
     for (int s = 0; s < t.stages; ++s) {
@@ -160,8 +160,8 @@ TEST(Tableau, NonFiniteErrorRejects) {
   Eigen::VectorXd y = Eigen::VectorXd::Zero(2), y_new(2);
   RkWorkspace ws(2);
   ws.k[0].setConstant(1.0);
-  const StepAttempt a = attempt_step(tableau(Integrator::dopri5), sys, 0.0, 1e-3, y, y_new, ws,
-                                     StepControl{});
+  const StepAttempt a =
+      attempt_step(tableau(Integrator::dopri5), sys, 0.0, 1e-3, y, y_new, ws, StepControl{});
   EXPECT_FALSE(a.accepted);
   EXPECT_LE(a.h_next, 0.2e-3);
 }

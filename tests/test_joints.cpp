@@ -69,8 +69,8 @@ TEST(Joints, PendulumStartsWithTheCompoundPendulumAcceleration) {
   m.derivative(0, 0.0, y, dydt);
   const double alpha = -kM * kG * kL / (kI + kM * kL * kL);
   EXPECT_NEAR(dydt[5], alpha, 1e-12 * std::abs(alpha));
-  EXPECT_NEAR(dydt[3], 0.0, 1e-12);          // at rest: no centripetal part
-  EXPECT_NEAR(dydt[4], alpha * kL, 1e-12);   // tangential acceleration of the centre
+  EXPECT_NEAR(dydt[3], 0.0, 1e-12);         // at rest: no centripetal part
+  EXPECT_NEAR(dydt[4], alpha * kL, 1e-12);  // tangential acceleration of the centre
   // The hinge reaction is the rest of Newton's law: lambda = m a - F.
   EXPECT_NEAR(m.lambda[0], kM * dydt[3] - 0.0, 1e-12);
   EXPECT_NEAR(m.lambda[1], kM * dydt[4] + kM * kG, 1e-12);
@@ -129,10 +129,10 @@ TEST(Joints, DriverReactionIsTheTorqueItApplies) {
   Eigen::VectorXd y = Eigen::VectorXd::Zero(12), dydt(12);
   y[2] = 0.125, y[8] = 0.5;  // at t = 0.5
   m.derivative(0, 0.5, y, dydt);
-  EXPECT_NEAR(dydt[8], 1.0, 1e-14);  // driven acceleration
+  EXPECT_NEAR(dydt[8], 1.0, 1e-14);                  // driven acceleration
   EXPECT_NEAR(m.lambda[2], 0.2 * 1.0 - 0.3, 1e-14);  // I alpha - tau
-  EXPECT_NEAR(m.lambda[0], -0.5, 1e-14);  // the pin holds the applied force
-  EXPECT_NEAR(dydt[9], 1.0 / 3.0, 1e-15);  // the free body: F/m
+  EXPECT_NEAR(m.lambda[0], -0.5, 1e-14);             // the pin holds the applied force
+  EXPECT_NEAR(dydt[9], 1.0 / 3.0, 1e-15);            // the free body: F/m
   EXPECT_NEAR(dydt[11], 0.4 / 0.1, 1e-14);
 }
 

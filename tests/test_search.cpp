@@ -50,7 +50,9 @@ void expect_identical(const Case& c, double t_end) {
   EXPECT_GT(window.result.metric("force_ext_peak").value_or(0.0), 10.0);
 }
 
-TEST(Search, WindowEqualsBruteOnThePaperCase) { expect_identical(Case{}, 0.05); }
+TEST(Search, WindowEqualsBruteOnThePaperCase) {
+  expect_identical(Case{}, 0.05);
+}
 
 TEST(Search, WindowEqualsBruteWithAllPoints) {
   Case c;

@@ -23,8 +23,12 @@ std::atomic<long> g_allocations{0};
   if (void* p = std::malloc(n ? n : 1)) return p;
   throw std::bad_alloc();
 }
-[[gnu::noinline]] void operator delete(void* p) noexcept { std::free(p); }
-[[gnu::noinline]] void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+[[gnu::noinline]] void operator delete(void* p) noexcept {
+  std::free(p);
+}
+[[gnu::noinline]] void operator delete(void* p, std::size_t) noexcept {
+  std::free(p);
+}
 
 namespace cyclo {
 namespace {
@@ -60,8 +64,8 @@ TEST(Channels, NamesInRowOrder) {
   EXPECT_EQ(names[33], "force_ext_16");
   EXPECT_EQ(names[34], "force_int_1");
   EXPECT_EQ(names[41], "force_int_8");
-  const std::vector<std::string> first = {"fn_w1_01",      "penetration_w1_01", "stiffness_w1_01",
-                                          "vn_w1_01",      "elastic_w1_01",     "dissipated_w1_01",
+  const std::vector<std::string> first = {"fn_w1_01", "penetration_w1_01", "stiffness_w1_01",
+                                          "vn_w1_01", "elastic_w1_01",     "dissipated_w1_01",
                                           "fn_w1_02"};
   for (size_t i = 0; i < first.size(); ++i) EXPECT_EQ(names[42 + i], first[i]);
   EXPECT_EQ(names[42 + 6 * 16], "fn_w2_01");
@@ -72,14 +76,33 @@ TEST(Channels, NamesInRowOrder) {
 }
 
 TEST(Metrics, NamesInOrder) {
-  const std::vector<std::string_view> expected = {
-      "converged", "convergence_time", "speed_ratio", "torque_out_mean", "torque_out_std",
-      "torque_out_min", "torque_out_max", "torque_out_p2p", "torque_out_rms", "torque_in_mean",
-      "torque_in_std", "torque_in_p2p", "efficiency", "housing_moment_mean",
-      "energy_elastic_peak", "energy_dissipated_peak", "energy_balance_error", "force_ext_peak",
-      "force_int_peak", "penetration_ext_peak", "penetration_int_peak", "stiffness_min",
-      "stiffness_max", "radius_bounded_share", "constraint_violation_max", "steps",
-      "rejected_steps"};
+  const std::vector<std::string_view> expected = {"converged",
+                                                  "convergence_time",
+                                                  "speed_ratio",
+                                                  "torque_out_mean",
+                                                  "torque_out_std",
+                                                  "torque_out_min",
+                                                  "torque_out_max",
+                                                  "torque_out_p2p",
+                                                  "torque_out_rms",
+                                                  "torque_in_mean",
+                                                  "torque_in_std",
+                                                  "torque_in_p2p",
+                                                  "efficiency",
+                                                  "housing_moment_mean",
+                                                  "energy_elastic_peak",
+                                                  "energy_dissipated_peak",
+                                                  "energy_balance_error",
+                                                  "force_ext_peak",
+                                                  "force_int_peak",
+                                                  "penetration_ext_peak",
+                                                  "penetration_int_peak",
+                                                  "stiffness_min",
+                                                  "stiffness_max",
+                                                  "radius_bounded_share",
+                                                  "constraint_violation_max",
+                                                  "steps",
+                                                  "rejected_steps"};
   const auto names = metric_names();
   EXPECT_EQ(std::vector<std::string_view>(names.begin(), names.end()), expected);
 }
@@ -113,12 +136,30 @@ TEST(Model, StartsAtRestInTheConjugateAssembly) {
     for (int j = 0; j < 8; ++j) {
       const double th = y[3 * (Model::kWheel0 + w) + 2];
       const Eigen::Vector2d h = m.holes[w][j];
-      const Eigen::Vector2d global(std::cos(th) * h.x() - std::sin(th) * h.y() + y[3 * (1 + w)],
-                                   std::sin(th) * h.x() + std::cos(th) * h.y() + y[3 * (1 + w) + 1]);
+      const Eigen::Vector2d global(
+          std::cos(th) * h.x() - std::sin(th) * h.y() + y[3 * (1 + w)],
+          std::sin(th) * h.x() + std::cos(th) * h.y() + y[3 * (1 + w) + 1]);
       const Eigen::Vector2d pin(0.038 * std::cos(M_PI * j / 4), 0.038 * std::sin(M_PI * j / 4));
       EXPECT_NEAR((global - pin - Eigen::Vector2d(y[3 * (1 + w)], y[3 * (1 + w) + 1])).norm(), 0.0,
                   1e-15);
     }
+}
+
+TEST(Model, InstantStartMovesRigidlyAtFullSpeed) {
+  // ramp_time 0: an acceleration-level driver cannot make the speed jump, so the run starts
+  // in the rigid conjugate motion at 500 rpm.
+  Case c = short_case(0.002);
+  c.drive.ramp_time = 0.0;
+  Rows sink;
+  RunControl control;
+  control.sink = &sink;
+  const SimulationResult r = simulate(*build_model(c), control);
+  ASSERT_EQ(r.termination, Termination::completed) << r.failure_reason;
+  const double omega = 500.0 * 2 * M_PI / 60;
+  EXPECT_NEAR(sink.rows[0][2], omega, 1e-12);
+  EXPECT_NEAR(sink.rows[0][4], -omega / 15, 1e-12);
+  EXPECT_NEAR(sink.rows.back()[1], omega * 0.002, 1e-9);  // phi_in follows the driver
+  EXPECT_LT(r.metric("constraint_violation_max").value(), 1e-9);
 }
 
 TEST(Recording, SinkGetsTheFirstEveryNthAndLastRow) {
@@ -210,6 +251,20 @@ TEST(Divergence, ForceAndPenetrationLimitsNameThePair) {
   EXPECT_EQ(r.termination, Termination::diverged);
   EXPECT_EQ(r.failure_reason.rfind("penetration ", 0), 0u) << r.failure_reason;
   EXPECT_NE(r.failure_reason.find(" m > 1e-06 m at wheel "), std::string::npos) << r.failure_reason;
+}
+
+TEST(Divergence, SkippedTooth) {
+  // Sleeves soft as rubber: the load turns the wheels through them, past half a lobe.
+  Case c = short_case(0.05);
+  c.stiffness.model = StiffnessModel::constant;
+  c.stiffness.constant = 1e4;  // [N/m^1.5]
+  c.failure.penetration = 1.0;
+  const SimulationResult r = simulate(*build_model(c));
+  EXPECT_EQ(r.termination, Termination::diverged);
+  EXPECT_NE(r.failure_reason.find("from its conjugate angle (half a lobe is 0.209 rad)"),
+            std::string::npos)
+      << r.failure_reason;
+  EXPECT_LT(r.end_time, 0.05);
 }
 
 TEST(Control, StopFlagAndDeadline) {

@@ -77,8 +77,9 @@ class Slurm : public ::testing::Test {
     return shell(std::string(CYCLO_EXE) + " " + args, dir_ / "stderr.txt");
   }
   Output bash(const std::string& env, const fs::path& script) {
-    return shell("env -u SLURM_TMPDIR " + env + " bash " + quote(script.string()),
-                 dir_ / "stderr.txt");
+    return shell(
+        "env -u SLURM_TMPDIR -u SLURM_CPUS_PER_TASK " + env + " bash " + quote(script.string()),
+        dir_ / "stderr.txt");
   }
   // The array script (before the merge script that follows it on standard output).
   static std::string array_part(const std::string& out) {
@@ -118,7 +119,8 @@ std::vector<std::string> results(const fs::path& db) {
       std::string row;
       for (int i = 0; i < s.columns(); ++i) {
         if (i) row += " | ";
-        if (s.is_null(i)) row += "NULL";
+        if (s.is_null(i))
+          row += "NULL";
         else if (s.type(i) == SQLITE_FLOAT) {
           char buf[64];
           std::snprintf(buf, sizeof buf, "%a", s.real(i));
@@ -151,13 +153,14 @@ TEST_F(Slurm, ArrayScriptRunsShardIntoScratchThenCopiesItOut) {
   EXPECT_TRUE(has(a, "#SBATCH --array=0-2\n")) << a;
   EXPECT_TRUE(has(a, "#SBATCH --job-name=cyclo-slurm_small\n")) << a;
   EXPECT_TRUE(has(a, "#SBATCH --cpus-per-task=1\n")) << a;
-  EXPECT_TRUE(has(a, "\ncyclo=" + exe + "\n")) << a;       // absolute, the running binary
-  EXPECT_TRUE(has(a, "\nstudy=" + kSmall + "\n")) << a;    // absolute
+  EXPECT_TRUE(has(a, "\ncyclo=" + exe + "\n")) << a;              // absolute, the running binary
+  EXPECT_TRUE(has(a, "\nstudy=" + kSmall + "\n")) << a;           // absolute
   EXPECT_TRUE(has(a, "\nout_dir=" + dir_.string() + "\n")) << a;  // default: beside --db
   EXPECT_TRUE(has(a, "task=${SLURM_ARRAY_TASK_ID:?")) << a;
   EXPECT_TRUE(has(a, "shard=results.shard-$task-of-3.db\n")) << a;
-  EXPECT_TRUE(has(a, "\"$cyclo\" run \"$study\" --shard \"$task/3\" --db \"$scratch/$shard\" -j "
-                     "\"${SLURM_CPUS_PER_TASK:-1}\" &\n"))
+  EXPECT_TRUE(has(a,
+                  "\"$cyclo\" run \"$study\" --shard \"$task/3\" --db \"$scratch/$shard\" -j "
+                  "\"${SLURM_CPUS_PER_TASK:-1}\" &\n"))
       << a;
   // Scratch: $SLURM_TMPDIR, else $TMPDIR, else /tmp; removed at the end.
   EXPECT_TRUE(has(a, "mktemp -d \"${SLURM_TMPDIR:-${TMPDIR:-/tmp}}/cyclo-")) << a;
@@ -185,10 +188,12 @@ TEST_F(Slurm, ArrayScriptRunsShardIntoScratchThenCopiesItOut) {
 
 TEST_F(Slurm, OptionsBecomeDirectivesAndFilesWithTheSubmitCommand) {
   const fs::path file = dir_ / "run.sbatch";
-  const Output o = cyclo("slurm " + kSmall + " --tasks 2 --partition short --time 1:30:00 --cpus-per-task 4"
+  const Output o = cyclo("slurm " + kSmall +
+                         " --tasks 2 --partition short --time 1:30:00 --cpus-per-task 4"
                          " --set solver.dt=2e-5 --set 'metrics.window=[0.015, 0.02]'"
-                         " --db " + (dir_ / "m.db").string() + " --out-dir " +
-                         (dir_ / "shards").string() + " -o " + file.string());
+                         " --db " +
+                         (dir_ / "m.db").string() + " --out-dir " + (dir_ / "shards").string() +
+                         " -o " + file.string());
   ASSERT_EQ(o.code, 0) << o.err;
   const fs::path merge = dir_ / "run.merge.sbatch";
   EXPECT_TRUE(has(o.out, "jid=$(sbatch --parsable " + file.string() +
@@ -199,8 +204,9 @@ TEST_F(Slurm, OptionsBecomeDirectivesAndFilesWithTheSubmitCommand) {
   EXPECT_TRUE(has(a, "#SBATCH --array=0-1\n")) << a;
   EXPECT_TRUE(has(a, "#SBATCH --partition=short\n#SBATCH --time=1:30:00\n")) << a;
   EXPECT_TRUE(has(a, "#SBATCH --cpus-per-task=4\n")) << a;
-  EXPECT_TRUE(has(a, "-j \"${SLURM_CPUS_PER_TASK:-4}\" --set solver.dt=2e-5 --set "
-                     "'metrics.window=[0.015, 0.02]' &\n"))
+  EXPECT_TRUE(has(a,
+                  "-j \"${SLURM_CPUS_PER_TASK:-4}\" --set solver.dt=2e-5 --set "
+                  "'metrics.window=[0.015, 0.02]' &\n"))
       << a;
   EXPECT_TRUE(has(a, "\nout_dir=" + (dir_ / "shards").string() + "\n")) << a;
   EXPECT_TRUE(has(a, "sbatch --array=I " + file.string())) << a;
@@ -269,7 +275,8 @@ TEST_F(Slurm, BadInputIsExit2AndWritesNothing) {
   EXPECT_EQ(cyclo("slurm " + kSmall + " --partition 'a;b'" + db).code, 2);
   EXPECT_EQ(cyclo("slurm " + kSmall + " --tasks 0" + db).code, 2);
   EXPECT_EQ(cyclo("slurm " + kSmall + " --cpus-per-task 0" + db).code, 2);
-  EXPECT_EQ(cyclo("slurm " + kSmall + " --db " + (dir_ / "results.shard-0-of-6.db").string()).code, 2);
+  EXPECT_EQ(cyclo("slurm " + kSmall + " --db " + (dir_ / "results.shard-0-of-6.db").string()).code,
+            2);
   EXPECT_FALSE(fs::exists(file));
   EXPECT_FALSE(fs::exists(dir_ / "out"));
 }
@@ -291,8 +298,9 @@ TEST_F(Slurm, ShardsMergedEqualTheStudyRunWhole) {
     EXPECT_EQ(count(shards[i], "SELECT COUNT(*) FROM jobs WHERE status = 'done'"), 2);
   }
   // Shard I holds exactly the jobs whose index mod 3 = I.
-  EXPECT_EQ(count(shards[1], "SELECT COUNT(*) FROM study_jobs s JOIN jobs j ON j.id = s.job "
-                             "WHERE s.idx % 3 = 1 AND j.status = 'done'"),
+  EXPECT_EQ(count(shards[1],
+                  "SELECT COUNT(*) FROM study_jobs s JOIN jobs j ON j.id = s.job "
+                  "WHERE s.idx % 3 = 1 AND j.status = 'done'"),
             2);
   // A shard run again adds nothing.
   const auto before = results(shards[1]);
@@ -302,8 +310,8 @@ TEST_F(Slurm, ShardsMergedEqualTheStudyRunWhole) {
   EXPECT_EQ(results(shards[1]), before);
 
   const fs::path merged = dir_ / "merged.db";
-  const std::string merge = "merge " + merged.string() + " " + shards[0] + " " + shards[1] + " " +
-                            shards[2];
+  const std::string merge =
+      "merge " + merged.string() + " " + shards[0] + " " + shards[1] + " " + shards[2];
   o = cyclo(merge);
   ASSERT_EQ(o.code, 0) << o.out << o.err;
   const auto once = results(merged);
@@ -313,7 +321,8 @@ TEST_F(Slurm, ShardsMergedEqualTheStudyRunWhole) {
   EXPECT_EQ(results(merged), once);  // a second merge changes nothing
 
   EXPECT_EQ(results(merged), results(whole));
-  EXPECT_EQ(count(merged, "SELECT COUNT(*) FROM metrics"), count(whole, "SELECT COUNT(*) FROM metrics"));
+  EXPECT_EQ(count(merged, "SELECT COUNT(*) FROM metrics"),
+            count(whole, "SELECT COUNT(*) FROM metrics"));
   EXPECT_GT(count(merged, "SELECT COUNT(*) FROM metrics WHERE value IS NOT NULL"), 6);
 }
 

@@ -15,7 +15,7 @@ sweep:
 # Stored channels: torques, powers, energies, sleeve 01 and internal sleeve 1 of wheel 1,
 # and wheel 1's elastic and dissipated energy at every external sleeve (Figs. 14-17).
 timeseries:
-  every: 10
+  every: 5
   channels: [torque_in, torque_out, housing_moment, power_in, power_out, power_dissipated, energy_elastic, energy_dissipated, energy_kinetic, omega_in, omega_out, force_ext_01, force_int_1, fn_w1_01, penetration_w1_01, stiffness_w1_01, vn_w1_01, penetration_w1_i1, vn_w1_i1,
     elastic_w1_01, elastic_w1_02, elastic_w1_03, elastic_w1_04, elastic_w1_05, elastic_w1_06, elastic_w1_07, elastic_w1_08,
     elastic_w1_09, elastic_w1_10, elastic_w1_11, elastic_w1_12, elastic_w1_13, elastic_w1_14, elastic_w1_15, elastic_w1_16,

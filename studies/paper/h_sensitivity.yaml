@@ -8,4 +8,4 @@ sweep:
   - grid:
       profile.fd_precision: [double, single]
       profile.fd_step: {logspace: [1.0e-4, 1.0, 5]}
-timeseries: {every: 10, channels: [torque_out, force_ext_01, fn_w1_01, stiffness_w1_01]}
+timeseries: {every: 5, channels: [torque_out, force_ext_01, fn_w1_01, stiffness_w1_01]}

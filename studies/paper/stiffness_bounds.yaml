@@ -9,4 +9,4 @@ sweep:
   - grid:
       stiffness.r_max: [0.02, 0.1, 1.0, 10.0]
       stiffness.k_max: [null, 5.0e10]
-timeseries: {every: 10, channels: [torque_out, stiffness_w1_01, fn_w1_01]}
+timeseries: {every: 2, channels: [torque_out, stiffness_w1_01, fn_w1_01]}

@@ -3,6 +3,8 @@
 // (one run), and the share of the series hash. Prints a Markdown table for the README.
 //
 //   bench_simulate [--quick]     (--quick: 0.05 s runs, for a smoke test)
+#include "engine/simulate.h"
+
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -11,7 +13,6 @@
 #include <vector>
 
 #include "engine/sha256.h"
-#include "engine/simulate.h"
 
 namespace {
 
@@ -89,8 +90,10 @@ int main(int argc, char** argv) {
                                  {4000, cyclo::ContactSearch::brute, 1}};
   std::printf("Paper case, RK2, dt = 1e-5 s, t_end = %g s (%s)\n\n", t_end,
               repeats > 1 ? "median of 3" : "one run");
-  std::printf("| N     | search | build [s] | simulate wall [s] | simulate CPU [s] | per step [us] |\n");
-  std::printf("|-------|--------|-----------|-------------------|------------------|---------------|\n");
+  std::printf(
+      "| N     | search | build [s] | simulate wall [s] | simulate CPU [s] | per step [us] |\n");
+  std::printf(
+      "|-------|--------|-----------|-------------------|------------------|---------------|\n");
   double steps = 0.0, cpu_4000 = 0.0;
   for (const Row& row : rows) {
     const Timing t = measure(row.points, row.search, t_end, row.repeats);
@@ -106,9 +109,10 @@ int main(int argc, char** argv) {
   const auto model = cyclo::build_model(cyclo::Case{});
   const size_t width = cyclo::channel_names(*model).size();
   const double hash = hash_seconds(steps, width);
-  std::printf("\nseries_sha256 alone: %.3f s CPU for %.0f rows of %zu doubles (%.0f MB, %.0f MB/s),"
-              " %.0f%% of the N = 4000 window run\n",
-              hash, steps + 1, width, (steps + 1) * width * 8 / 1e6,
-              (steps + 1) * width * 8 / 1e6 / hash, 100.0 * hash / cpu_4000);
+  std::printf(
+      "\nseries_sha256 alone: %.3f s CPU for %.0f rows of %zu doubles (%.0f MB, %.0f MB/s),"
+      " %.0f%% of the N = 4000 window run\n",
+      hash, steps + 1, width, (steps + 1) * width * 8 / 1e6, (steps + 1) * width * 8 / 1e6 / hash,
+      100.0 * hash / cpu_4000);
   return 0;
 }

@@ -1,8 +1,9 @@
 #!/bin/bash
 # End-to-end check of `cyclo slurm` on a real Slurm: a private single-node cluster
 # (tests/slurm/cluster.sh), studies/slurm_small.yaml submitted as a 3-task job array and its
-# merge job, and the merged database compared with the same study run locally: the same
-# jobs and bit-identical metrics (the same binary).
+# merge job; one task requeued and the merge job run again (both must change nothing); the
+# merged database compared with the same study run locally: the same jobs and bit-identical
+# metrics (the same binary).
 #
 #   tests/slurm/integration.sh [CYCLO]    # CYCLO: the cyclo binary (default build/release)
 #
@@ -61,18 +62,25 @@ array=$(sed -n 's/^submitted array job \([0-9]*\) .*/\1/p' <<<"$out")
 merge=$(sed -n 's/.* and merge job \([0-9]*\) .*/\1/p' <<<"$out")
 [ -n "$array" ] && [ -n "$merge" ] || fail "no job ids in the output of cyclo slurm --submit"
 
-# Wait for the merge job (it starts after every task has ended).
-state=
-for ((i = 0; i < timeout * 2; i++)); do
-  state=$(scontrol show job "$merge" -o 2>/dev/null | sed -n 's/.*JobState=\([A-Z_]*\).*/\1/p')
-  case "$state" in
-    COMPLETED) break ;;
-    FAILED | CANCELLED | TIMEOUT | NODE_FAIL | OUT_OF_MEMORY | BOOT_FAIL | DEADLINE | PREEMPTED)
-      fail "merge job $merge ended $state" ;;
-  esac
-  sleep 0.5
-done
-[ "$state" = COMPLETED ] || fail "merge job $merge not completed after $timeout s (state: ${state:-unknown})"
+# Waits for job ID (an array job: every task) to complete, its `scontrol show job` line
+# matching the pattern $3 too when given; fails on any other end.
+wait_job() {
+  local id=$1 what=$2 pattern=${3:-} i info states
+  for ((i = 0; i < timeout * 2; i++)); do
+    info=$(scontrol show job "$id" -o 2>/dev/null || true)
+    states=$(sed -n 's/.*JobState=\([A-Z_]*\).*/\1/p' <<<"$info" | sort -u)
+    case "$states" in
+      COMPLETED) [ -z "$pattern" ] || grep -q -- "$pattern" <<<"$info" && return 0 ;;
+      *FAILED* | *CANCELLED* | *TIMEOUT* | *NODE_FAIL* | *OUT_OF_MEMORY* | *BOOT_FAIL* | *DEADLINE* | *PREEMPTED*)
+        fail "$what $id ended $(echo $states)" ;;
+    esac
+    sleep 0.5
+  done
+  fail "$what $id not completed after $timeout s (state: $(echo ${states:-unknown}))"
+}
+
+# The merge job starts after every task has ended.
+wait_job "$merge" "merge job"
 done_time=$(date +%s.%N)
 
 # Every task of the array completed, one shard each, and the scratch is clean.
@@ -85,6 +93,18 @@ done
 [ -z "$(ls -A "$dir/scratch")" ] || fail "scratch not cleaned: $(ls -A "$dir/scratch")"
 grep -h "scratch $dir/scratch/cyclo-$array-" "$dir"/results/slurm-slurm_small-*.out >/dev/null ||
   fail "the tasks did not use \$TMPDIR as scratch"
+
+# A task run again (scontrol requeue, as after a node failure) and the merge again: harmless.
+scontrol requeue "${array}_1"
+scontrol update JobId="${array}_1" StartTime=now  # a requeued job waits 2 minutes otherwise
+wait_job "${array}_1" "requeued task" "Restarts=1 "
+grep -q "2 already stored; nothing to run" "$dir/results/slurm-slurm_small-${array}_1.out" ||
+  fail "the requeued task did not resume from its shard"
+merge2=$(sbatch --parsable "$dir/results/slurm_small.merge.sbatch")
+wait_job "${merge2%%;*}" "second merge job"
+grep -q "jobs 0 added, 0 replaced, 6 kept" "$dir/results/slurm-slurm_small-merge-${merge2%%;*}.out" ||
+  fail "the second merge changed something"
+rerun_time=$(date +%s.%N)
 
 # The same study run locally, without Slurm.
 "$cyclo" run "$src/studies/slurm_small.yaml" --db "$dir/local.db" -j 2
@@ -110,5 +130,6 @@ metrics=$(sqlite3 "$dir/results/merged.db" "SELECT COUNT(*) FROM metrics")
 end_time=$(date +%s.%N)
 seconds() { awk -v a="$1" -v b="$2" 'BEGIN { printf "%.1f", b - a }'; }
 say "PASS: $jobs jobs, $metrics metrics bit-identical to the local run; cluster up in" \
-  "$(seconds "$start_time" "$ready_time") s, jobs done in $(seconds "$ready_time" "$done_time") s," \
+  "$(seconds "$start_time" "$ready_time") s, array and merge done in $(seconds "$ready_time" "$done_time") s," \
+  "requeue and merge again in $(seconds "$done_time" "$rerun_time") s," \
   "total $(seconds "$start_time" "$end_time") s"
