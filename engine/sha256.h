@@ -19,12 +19,18 @@ class Sha256 {
   std::string hex();                 // digest() as 64 lowercase hex digits
 
  private:
-  void block(const uint8_t* p);
   std::array<uint32_t, 8> h_;
   std::array<uint8_t, 64> buf_{};
   size_t used_ = 0;
   uint64_t bytes_ = 0;
 };
+
+namespace detail {
+// For tests and benchmarks only: force the portable block function even where the CPU has
+// the SHA extensions, and whether this CPU has them (the fast path is then the default).
+void sha256_force_portable(bool on);
+bool sha256_fast_path_available();
+}  // namespace detail
 
 inline std::string sha256_hex(std::string_view s) {
   Sha256 h;

@@ -15,11 +15,11 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
-#include <regex>
 
 #include "runner/build_info.h"
 #include "runner/commands.h"
 #include "runner/errors.h"
+#include "runner/text.h"
 #include "runner/output_file.h"
 #include "runner/study.h"
 
@@ -234,9 +234,23 @@ long long task_count(const SlurmArgs& a, long long jobs) {
 }
 
 void check_time(const std::string& t) {
-  static const std::regex kTime(
-      R"(\d+|\d+:\d+|\d+:\d+:\d+|\d+-\d+|\d+-\d+:\d+|\d+-\d+:\d+:\d+|UNLIMITED|INFINITE|unlimited|infinite)");
-  if (!t.empty() && !std::regex_match(t, kTime))
+  // MINUTES, MM:SS, HH:MM:SS, D-HH, D-HH:MM, D-HH:MM:SS, or no limit.
+  auto valid = [](std::string_view v) {
+    if (v == "UNLIMITED" || v == "INFINITE" || v == "unlimited" || v == "infinite") return true;
+    const size_t dash = v.find('-');
+    if (dash != std::string_view::npos && !is_word(v.substr(0, dash), "")) return false;
+    const std::string_view clock = dash == std::string_view::npos ? v : v.substr(dash + 1);
+    int fields = 0;
+    for (size_t start = 0;; ++fields) {
+      const size_t colon = clock.find(':', start);
+      const std::string_view part = clock.substr(start, colon - start);
+      if (part.empty() || part.find_first_not_of("0123456789") != std::string_view::npos) return false;
+      if (colon == std::string_view::npos) break;
+      start = colon + 1;
+    }
+    return fields < 3;
+  };
+  if (!t.empty() && !valid(t))
     throw InputError(fmt::format(
         "--time {}: expected a Slurm time limit: MINUTES, MM:SS, HH:MM:SS, D-HH, D-HH:MM, "
         "D-HH:MM:SS or UNLIMITED",
@@ -244,8 +258,7 @@ void check_time(const std::string& t) {
 }
 
 void check_partition(const std::string& p) {
-  static const std::regex kPartition(R"([A-Za-z0-9_.,-]+)");
-  if (!p.empty() && !std::regex_match(p, kPartition))
+  if (!p.empty() && !is_word(p, "_.,-"))
     throw InputError(
         fmt::format("--partition {}: expected a partition name (or names, with commas)", p));
 }
@@ -274,9 +287,9 @@ Plan make_plan(const SlurmArgs& a) {
   p.study = absolute(a.study);
   p.db = absolute(!a.db.empty() ? a.db : !s.db_path.empty() ? s.db_path : "results.db");
   p.out_dir = !a.out_dir.empty() ? absolute(a.out_dir) : fs::path(p.db).parent_path().string();
-  static const std::regex kShard(R"(results\.shard-\d+-of-\d+\.db)");
-  if (fs::path(p.db).parent_path() == fs::path(p.out_dir) &&
-      std::regex_match(fs::path(p.db).filename().string(), kShard))
+  const std::string db_name = fs::path(p.db).filename().string();
+  if (fs::path(p.db).parent_path() == fs::path(p.out_dir) && db_name.starts_with("results.shard-") &&
+      db_name.find("-of-") != std::string::npos && db_name.ends_with(".db"))
     throw InputError(fmt::format(
         "--db {}: that is the name of a shard; name the merged database otherwise", p.db));
   if (!a.output.empty() && a.output != "-") {

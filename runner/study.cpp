@@ -6,12 +6,12 @@
 #include <cmath>
 #include <filesystem>
 #include <fmt/format.h>
-#include <regex>
 
 #include "engine/detmath.h"
 #include "db/json.h"
 #include "engine/sha256.h"
 #include "runner/errors.h"
+#include "runner/text.h"
 
 namespace cyclo {
 
@@ -507,7 +507,7 @@ Study load_study(const std::string& path, std::span<const std::string> sets, lon
   p.throw_if_any();
 
   s.name = root["study"].as<std::string>();
-  if (!std::regex_match(s.name, std::regex("[A-Za-z0-9_-]+")))
+  if (!is_word(s.name, "_-"))
     p.add(at(root["study"], path),
           fmt::format("study: the name '{}' may use only letters, digits, _ and -", s.name));
   if (root["description"]) s.description = root["description"].as<std::string>();

@@ -36,4 +36,13 @@ std::string line_diff(const std::string& before, const std::string& after) {
   return out;
 }
 
+bool is_word(std::string_view s, std::string_view extra) {
+  if (s.empty()) return false;
+  for (char ch : s)
+    if (!((ch >= 'a' && ch <= 'z') || (ch >= 'A' && ch <= 'Z') || (ch >= '0' && ch <= '9') ||
+          extra.find(ch) != std::string_view::npos))
+      return false;
+  return true;
+}
+
 }  // namespace cyclo
