@@ -13,7 +13,7 @@
 #include <atomic>
 #include <cstring>
 
-#if defined(__x86_64__) || defined(__i386__)
+#if defined(__x86_64__)
 #include <cpuid.h>
 #include <immintrin.h>
 #define CYCLO_SHA_NI 1
@@ -135,6 +135,7 @@ Sha256::Sha256()
          0x5be0cd19} {}
 
 void Sha256::update(const void* data, size_t size) {
+  if (size == 0) return;  // data may then be nullptr
   auto p = static_cast<const uint8_t*>(data);
   bytes_ += size;
   if (used_ > 0) {  // complete the buffered block first
