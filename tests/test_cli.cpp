@@ -2,33 +2,21 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <array>
 #include <cmath>
 #include <cstdio>
 #include <string>
 
+#include "tests/command.h"
+
 namespace {
 
-struct Output {
-  int code;
-  std::string out;  // stdout and stderr together
-};
-
-Output cyclo(const std::string& args) {
-  const std::string cmd = std::string(CYCLO_EXE) + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf;
-  size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) out.append(buf.data(), n);
-  int status = pclose(p);
-  return {WEXITSTATUS(status), out};
-}
+using cyclo::test::Output;
+using cyclo::test::run_cyclo;
 
 }  // namespace
 
 TEST(Cli, VersionNamesCommitCompilerAndFlags) {
-  const Output o = cyclo("--version");
+  const Output o = run_cyclo("--version");
   EXPECT_EQ(o.code, 0);
   EXPECT_NE(o.out.find("cyclo 0."), std::string::npos) << o.out;
   EXPECT_NE(o.out.find("commit "), std::string::npos);
@@ -38,7 +26,7 @@ TEST(Cli, VersionNamesCommitCompilerAndFlags) {
 }
 
 TEST(Cli, HelpListsEveryCommand) {
-  const Output o = cyclo("--help");
+  const Output o = run_cyclo("--help");
   EXPECT_EQ(o.code, 0);
   for (const char* c :
        {"profile", "simulate", "run", "expand", "status", "repro", "merge", "export", "slurm"})
@@ -46,30 +34,30 @@ TEST(Cli, HelpListsEveryCommand) {
 }
 
 TEST(Cli, BadCommandOrOptionIsExit2WithUsage) {
-  Output o = cyclo("frobnicate");
+  Output o = run_cyclo("frobnicate");
   EXPECT_EQ(o.code, 2);
   EXPECT_NE(o.out.find("Usage"), std::string::npos) << o.out;
-  o = cyclo("profile --no-such-option x.yaml");
+  o = run_cyclo("profile --no-such-option x.yaml");
   EXPECT_EQ(o.code, 2);
   EXPECT_NE(o.out.find("Usage"), std::string::npos) << o.out;
-  EXPECT_EQ(cyclo("").code, 2);
-  EXPECT_EQ(cyclo("--log-level loud profile x.yaml").code, 2);
+  EXPECT_EQ(run_cyclo("").code, 2);
+  EXPECT_EQ(run_cyclo("--log-level loud profile x.yaml").code, 2);
 }
 
 TEST(Cli, ProfileRefusesBadCaseWithItsPlace) {
   const std::string paper = std::string(CYCLO_SOURCE_DIR) + "/studies/cases/paper.yaml";
-  const Output o = cyclo("profile " + paper + " --set profile.point=600");
+  const Output o = run_cyclo("profile " + paper + " --set profile.point=600");
   EXPECT_EQ(o.code, 2);
   EXPECT_NE(o.out.find("unknown key profile.point — did you mean profile.points?"),
             std::string::npos)
       << o.out;
-  EXPECT_EQ(cyclo("profile /nonexistent.yaml").code, 2);
+  EXPECT_EQ(run_cyclo("profile /nonexistent.yaml").code, 2);
 }
 
 TEST(Cli, ProfileWritesOneRowPerPointWithItsColumns) {
   const std::string paper = std::string(CYCLO_SOURCE_DIR) + "/studies/cases/paper.yaml";
   const std::string csv = testing::TempDir() + "/cyclo-profile.csv";
-  const Output o = cyclo("profile " + paper + " --set profile.points=600 -o " + csv);
+  const Output o = run_cyclo("profile " + paper + " --set profile.points=600 -o " + csv);
   ASSERT_EQ(o.code, 0) << o.out;
   // The summary names N, the length of eq. 1's closed curve and the concave share.
   EXPECT_NE(o.out.find("profile: 600 points (arc_length, curvature fd), length 0.415426 m"), std::string::npos)

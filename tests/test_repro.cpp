@@ -8,25 +8,15 @@
 #include <fstream>
 
 #include "db/sqlite.h"
+#include "tests/command.h"
 
 namespace fs = std::filesystem;
 using namespace cyclo;
 
 namespace {
 
-struct Output {
-  int code;
-  std::string out;
-};
-
-Output run_cyclo(const std::string& args) {
-  FILE* p = popen((std::string(CYCLO_EXE) + " " + args + " 2>&1").c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf;
-  size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) out.append(buf.data(), n);
-  return {WEXITSTATUS(pclose(p)), out};
-}
+using test::Output;
+using test::run_cyclo;
 
 // One stored study of four short jobs, shared by the tests (each test copies it).
 class Repro : public ::testing::Test {

@@ -16,26 +16,14 @@
 
 #include "db/results.h"
 #include "db/sqlite.h"
+#include "tests/command.h"
 
 namespace fs = std::filesystem;
 using namespace cyclo;
 
 namespace {
 
-struct Output {
-  int code;
-  std::string out;
-};
-
-Output sh(const std::string& cmd) {
-  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf;
-  size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) out.append(buf.data(), n);
-  const int status = pclose(p);
-  return {WEXITSTATUS(status), out};
-}
+using test::Output;
 
 class Runner : public ::testing::Test {
  protected:
@@ -58,8 +46,23 @@ class Runner : public ::testing::Test {
                      << "set: {solver.t_end: 0.02, metrics.window: [0.01, 0.02]}\nsweep:\n" << sweep;
     return p.string();
   }
-  Output cyclo(const std::string& args) { return sh(std::string(CYCLO_EXE) + " " + args); }
+  Output cyclo(const std::string& args) { return test::run_cyclo(args); }
   std::string db(const std::string& name = "results.db") { return (dir_ / name).string(); }
+
+  // `cyclo run STUDY` of 0.1 s jobs on two threads, as a child process to signal.
+  pid_t start_run(const std::string& study_path) {
+    const pid_t child = fork();
+    if (child == 0) {
+      const int devnull = open("/dev/null", O_WRONLY);
+      dup2(devnull, STDOUT_FILENO);
+      dup2(devnull, STDERR_FILENO);
+      const std::string database = db();
+      execl(CYCLO_EXE, "cyclo", "run", study_path.c_str(), "--db", database.c_str(), "-j", "2",
+            "--set", "solver.t_end=0.1", static_cast<char*>(nullptr));
+      _exit(127);
+    }
+    return child;
+  }
 
   // (job, metric, value as text with all digits) of every stored metric, sorted.
   std::set<std::string> metric_rows(const std::string& path) {
@@ -121,16 +124,7 @@ TEST_F(Runner, KilledRunResumesWithNoDuplicateAndNoLoss) {
   // Longer jobs, so that the kill lands mid-study.
   const std::string s = study("long", "  - grid:\n      contact.damping: {linspace: [200, 300, 8]}\n");
   const std::string args = s + " --db " + db() + " -j 2 --set solver.t_end=0.1";
-  const pid_t child = fork();
-  if (child == 0) {
-    const int devnull = open("/dev/null", O_WRONLY);
-    dup2(devnull, STDOUT_FILENO);
-    dup2(devnull, STDERR_FILENO);
-    const std::string database = db();
-    execl(CYCLO_EXE, "cyclo", "run", s.c_str(), "--db", database.c_str(), "-j", "2", "--set",
-          "solver.t_end=0.1", static_cast<char*>(nullptr));
-    _exit(127);
-  }
+  const pid_t child = start_run(s);
   // Wait for the first stored results, then kill the run at once.
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
   long long stored = 0;
@@ -226,16 +220,7 @@ TEST_F(Runner, StatusCountsJobsPerStudy) {
 
 TEST_F(Runner, CtrlCKeepsResultsExits130AndTheNextRunResumes) {
   const std::string s = study("long", "  - grid:\n      contact.damping: {linspace: [200, 300, 8]}\n");
-  const pid_t child = fork();
-  if (child == 0) {
-    const int devnull = open("/dev/null", O_WRONLY);
-    dup2(devnull, STDOUT_FILENO);
-    dup2(devnull, STDERR_FILENO);
-    const std::string database = db();
-    execl(CYCLO_EXE, "cyclo", "run", s.c_str(), "--db", database.c_str(), "-j", "2", "--set",
-          "solver.t_end=0.1", static_cast<char*>(nullptr));
-    _exit(127);
-  }
+  const pid_t child = start_run(s);
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
   while (std::chrono::steady_clock::now() < deadline) {
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
