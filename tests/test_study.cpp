@@ -206,13 +206,22 @@ TEST_F(StudyFile, MissingCaseFileAndTooManyJobsAreRefused) {
                InputError);
 }
 
-TEST_F(StudyFile, MillionJobsExpandLazily) {
-  const Study s = load_study(write("  - grid: {contact.damping: {linspace: [100, 500, 1000]},\n"
-                                   "            profile.fd_step: {logspace: [1.0e-4, 1.0, 1000]}}\n"));
-  EXPECT_EQ(s.raw_size(), 1'000'000);
+TEST_F(StudyFile, LargeStudiesExpandLazily) {
+  // A million-job study is counted without expanding it, and walked job by job: only one
+  // case is held at a time (bench_runner times the full walk of 10^6 jobs).
+  const Study big = load_study(write("  - grid: {contact.damping: {linspace: [100, 500, 1000]},\n"
+                                     "            profile.fd_step: {logspace: [1.0e-4, 1.0, 1000]}}\n"));
+  EXPECT_EQ(big.raw_size(), 1'000'000);
+  const Study s = load_study(write("  - grid: {contact.damping: {linspace: [100, 500, 200]},\n"
+                                   "            profile.fd_step: {logspace: [1.0e-4, 1.0, 500]}}\n"));
   JobSequence seq(s);
   Job j;
   long long n = 0;
-  while (seq.next(j)) ++n;
-  EXPECT_EQ(n, 1'000'000);
+  double last_h = 0;
+  while (seq.next(j)) {
+    EXPECT_EQ(j.index, n++);
+    last_h = j.value.profile.fd_step;
+  }
+  EXPECT_EQ(n, 100'000);
+  EXPECT_EQ(last_h, 1.0);
 }
