@@ -52,7 +52,7 @@ int main() {
   double wall[3] = {0, 0, 0};
   for (int threads : {1, 2}) {
     const std::string db_path = (dir / ("four-" + std::to_string(threads) + ".db")).string();
-    const Study s = load_study(four, std::vector<std::string>{"solver.t_end=0.25", "metrics.window=[0.2, 0.25]"});
+    const Study s = load_study(four, std::vector<std::string>{});
     ResultsDb db(db_path, true);
     RunOptions o;
     o.threads = threads;
@@ -63,7 +63,7 @@ int main() {
     auto q = db.connection().prepare("SELECT SUM(wall_time) FROM jobs");
     q.step();
     const double jobs = q.real(0);
-    std::printf("4 jobs of 0.25 s at -j %d: %.2f s wall, %.2f s in the jobs", threads, wall[threads], jobs);
+    std::printf("4 jobs of the paper case (0.5 s) at -j %d: %.2f s wall, %.2f s in the jobs", threads, wall[threads], jobs);
     if (threads == 1) std::printf(", runner + database overhead %.2f%%", 100 * (wall[1] - jobs) / jobs);
     std::printf("\n");
   }
