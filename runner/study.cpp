@@ -536,6 +536,7 @@ Study load_study(const std::string& path, std::span<const std::string> sets, lon
     p.add({}, e.what());
   }
   p.throw_if_any();
+  s.base_origins = base.origins();
 
   if (root["timeseries"]) {
     const YAML::Node t = root["timeseries"];
