@@ -11,6 +11,7 @@
 
 #include "engine/sha256.h"
 #include "runner/errors.h"
+#include "runner/splitmix.h"
 
 namespace cyclo {
 
@@ -300,8 +301,10 @@ std::string case_json(const Case& c, bool identity) {
   return out + "}";
 }
 
-std::string job_hash(const Case& c) {
-  return sha256_hex(fmt::format("cyclo-case-v{}\n{}", kIdentityFormat, case_json(c, true)));
+std::string job_hash(const Case& c) { return job_hash(case_json(c, true)); }
+
+std::string job_hash(std::string_view identity_json) {
+  return sha256_hex(fmt::format("cyclo-case-v{}\n{}", kIdentityFormat, identity_json));
 }
 
 std::string key_json(const Case& c, std::string_view key) {
@@ -394,12 +397,7 @@ std::pair<uint64_t, uint64_t> case_fingerprint(const Case& c) {
       add(static_cast<uint64_t>(m));
     }
   });
-  auto finish = [](uint64_t z) {
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-    return z ^ (z >> 31);
-  };
-  return {finish(a), finish(b ^ a)};
+  return {splitmix64(a), splitmix64(b ^ a)};
 }
 
 }  // namespace cyclo

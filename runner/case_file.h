@@ -42,7 +42,6 @@ class CaseBuilder {
   // Validates; throws InputError listing every problem found so far.
   const Case& check();
   const Case& value() const { return case_; }
-  const std::map<std::string, Origin, std::less<>>& origins() const { return origins_; }
 
   // The problems found so far (before check()).
   const std::vector<std::string>& problems() const { return problems_; }
@@ -75,6 +74,8 @@ std::string suggest_key(std::string_view key);
 std::string case_json(const Case& c, bool identity = true);
 // Job identity: SHA-256 (hex) of the identity JSON with a format version.
 std::string job_hash(const Case& c);
+// The same from the case's case_json(c, true), for callers that keep that text anyway.
+std::string job_hash(std::string_view identity_json);
 // The value of one key as JSON text ("0.0028", "\"fd\"", "null", "[0.25,0.5]").
 std::string key_json(const Case& c, std::string_view key);
 

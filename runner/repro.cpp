@@ -13,19 +13,13 @@
 #include "runner/case_file.h"
 #include "runner/errors.h"
 #include "runner/job.h"
+#include "runner/splitmix.h"
 
 namespace cyclo {
 
 namespace {
 
 std::string show(const std::optional<double>& v) { return v ? fmt::format("{}", *v) : "NULL"; }
-
-uint64_t mix(uint64_t z) {
-  z += 0x9e3779b97f4a7c15ull;
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-  return z ^ (z >> 31);
-}
 
 }  // namespace
 
@@ -125,7 +119,7 @@ Outcomes sample(const Outcomes& all, long long k, unsigned long long seed) {
   // Rank the ids by a seeded hash of their bits: the same seed picks the same jobs.
   std::vector<std::pair<uint64_t, std::string>> ranked;
   for (const auto& [id, unused] : all)
-    ranked.emplace_back(mix(seed ^ mix(std::stoull(id.substr(0, 15), nullptr, 16))), id);
+    ranked.emplace_back(splitmix64(seed ^ splitmix64(std::stoull(id.substr(0, 15), nullptr, 16))), id);
   std::sort(ranked.begin(), ranked.end());
   Outcomes out;
   for (long long i = 0; i < k; ++i) out[ranked[static_cast<size_t>(i)].second] = all.at(ranked[static_cast<size_t>(i)].second);

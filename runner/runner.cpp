@@ -118,8 +118,8 @@ RunSummary run_study(const Study& study, ResultsDb& db, const RunOptions& option
   Job job;
   while (seq.next(job)) {
     if (job.index % options.shards != options.shard) continue;
-    StudyJob link{job.index, job_hash(job.value), case_json(job.value),
-                  job_parameters(study, job.value)};
+    std::string json = case_json(job.value);
+    StudyJob link{job.index, job_hash(json), std::move(json), job_parameters(study, job.value)};
     all.push_back({link.id, job.value});
     links.push_back(std::move(link));
   }

@@ -11,6 +11,7 @@
 #include "db/json.h"
 #include "engine/sha256.h"
 #include "runner/errors.h"
+#include "runner/splitmix.h"
 #include "runner/text.h"
 
 namespace cyclo {
@@ -38,13 +39,6 @@ class Problems {
   std::vector<std::string> list_;
 };
 
-uint64_t splitmix(uint64_t z) {
-  z += 0x9e3779b97f4a7c15ull;
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-  return z ^ (z >> 31);
-}
-
 // A pseudo-random permutation of [0, n) evaluated one index at a time (a Feistel network
 // with cycle-walking), so a Latin hypercube of any size needs no stored permutation.
 uint64_t permute(uint64_t i, uint64_t n, uint64_t key) {
@@ -54,7 +48,7 @@ uint64_t permute(uint64_t i, uint64_t n, uint64_t key) {
   do {
     uint64_t l = i >> half, r = i & mask;
     for (int round = 0; round < 4; ++round) {
-      uint64_t f = splitmix(r ^ splitmix(key + static_cast<uint64_t>(round))) & mask;
+      uint64_t f = splitmix64(r ^ splitmix64(key + static_cast<uint64_t>(round))) & mask;
       uint64_t t = l ^ f;
       l = r;
       r = t;
@@ -65,7 +59,7 @@ uint64_t permute(uint64_t i, uint64_t n, uint64_t key) {
 }
 
 double unit_random(uint64_t seed, uint64_t var, uint64_t i) {
-  const uint64_t bits = splitmix(splitmix(seed ^ splitmix(var)) ^ i);
+  const uint64_t bits = splitmix64(splitmix64(seed ^ splitmix64(var)) ^ i);
   return static_cast<double>(bits >> 11) * 0x1.0p-53;  // [0, 1)
 }
 
@@ -391,7 +385,7 @@ void apply_block(const SweepBlock& b, long long j, Case& c) {
       for (size_t v = 0; v < b.variables.size(); ++v) {
         const auto& var = b.variables[v];
         const uint64_t n = static_cast<uint64_t>(b.samples);
-        const uint64_t stratum = permute(static_cast<uint64_t>(j), n, splitmix(b.seed + v));
+        const uint64_t stratum = permute(static_cast<uint64_t>(j), n, splitmix64(b.seed + v));
         const double u = (static_cast<double>(stratum) + unit_random(b.seed, v, j)) /
                          static_cast<double>(n);
         double x = var.log ? log_lerp(var.lo, var.hi, u) : var.lo + (var.hi - var.lo) * u;
@@ -536,7 +530,6 @@ Study load_study(const std::string& path, std::span<const std::string> sets, lon
     p.add({}, e.what());
   }
   p.throw_if_any();
-  s.base_origins = base.origins();
 
   if (root["timeseries"]) {
     const YAML::Node t = root["timeseries"];

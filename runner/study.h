@@ -77,7 +77,6 @@ struct Study {
   std::string db_path;            // study's db: (relative to the current directory) or ""
   TimeseriesRequest timeseries;
   Case base;                                            // case file + set + --set
-  std::map<std::string, Origin, std::less<>> base_origins;
   std::vector<SweepBlock> blocks;
   std::vector<int> swept;  // swept keys, first-appearance order
 

@@ -5,23 +5,43 @@
 
 #include <array>
 #include <cstdio>
+#include <fstream>
+#include <sstream>
 #include <string>
 
 namespace cyclo::test {
 
 struct Output {
-  int code;         // exit code
-  std::string out;  // stdout and stderr together
+  int code;         // exit code (-1 when killed by a signal)
+  std::string out;  // stdout, with stderr unless it was captured apart
+  std::string err;  // stderr, when captured apart
 };
 
-inline Output run_shell(const std::string& command) {
-  FILE* p = popen((command + " 2>&1").c_str(), "r");
+// A string as one single-quoted shell word.
+inline std::string shell_quote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+inline std::string read_text(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// Runs a shell command line; stderr joins stdout, or is captured apart through `err_file`.
+inline Output run_shell(const std::string& command, const std::string& err_file = "") {
+  const std::string redirect = err_file.empty() ? " 2>&1" : " 2>" + shell_quote(err_file);
+  FILE* p = popen((command + redirect).c_str(), "r");
   std::string out;
   std::array<char, 4096> buf;
   size_t n;
   while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) out.append(buf.data(), n);
   const int status = pclose(p);
-  return {WEXITSTATUS(status), out};
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out,
+          err_file.empty() ? "" : read_text(err_file)};
 }
 
 // `cyclo ARGS` with the build's own binary.

@@ -5,54 +5,22 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
-#include <array>
-#include <cstdio>
-#include <cstring>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 #include <string>
 #include <vector>
 
 #include "db/sqlite.h"
+#include "tests/command.h"
 
 namespace fs = std::filesystem;
 
 namespace {
 
-struct Output {
-  int code;
-  std::string out;  // standard output
-  std::string err;  // standard error
-};
+using cyclo::test::Output;
+using cyclo::test::shell_quote;
 
-std::string quote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
-
-// Runs a shell command line, capturing stdout and stderr apart.
-Output shell(const std::string& command, const fs::path& err_file) {
-  const std::string cmd = command + " 2>" + quote(err_file.string());
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf;
-  size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) out.append(buf.data(), n);
-  const int status = pclose(p);
-  std::ifstream e(err_file);
-  std::stringstream err;
-  err << e.rdbuf();
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out, err.str()};
-}
-
-std::string read(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+std::string read(const fs::path& p) { return cyclo::test::read_text(p.string()); }
 
 bool has(const std::string& text, const std::string& part) {
   return text.find(part) != std::string::npos;
@@ -74,12 +42,12 @@ class Slurm : public ::testing::Test {
   }
 
   Output cyclo(const std::string& args) {
-    return shell(std::string(CYCLO_EXE) + " " + args, dir_ / "stderr.txt");
+    return cyclo::test::run_shell(std::string(CYCLO_EXE) + " " + args, (dir_ / "stderr.txt").string());
   }
   Output bash(const std::string& env, const fs::path& script) {
-    return shell(
-        "env -u SLURM_TMPDIR -u SLURM_CPUS_PER_TASK " + env + " bash " + quote(script.string()),
-        dir_ / "stderr.txt");
+    return cyclo::test::run_shell(
+        "env -u SLURM_TMPDIR -u SLURM_CPUS_PER_TASK " + env + " bash " + shell_quote(script.string()),
+        (dir_ / "stderr.txt").string());
   }
   // The array script (before the merge script that follows it on standard output).
   static std::string array_part(const std::string& out) {
