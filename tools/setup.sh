@@ -40,9 +40,9 @@ cyclo_build() {
     rm -f "$log"
     return 1
   fi
-  # Show what was compiled, but not ninja's "no work to do".
-  grep -v -e '^ninja: no work to do' -e '^\[[0-9]*/[0-9]*\] cd ' "$log" | grep -q 'Building\|Linking' &&
-    grep -c 'Building' "$log" | xargs -I{} echo "cyclo: rebuilt ({} files compiled)" >&2
+  local compiled
+  compiled=$(grep -c 'Building' "$log" || true)
+  [ "$compiled" -gt 0 ] && echo "cyclo: rebuilt ($compiled files compiled)" >&2
   rm -f "$log"
   return 0
 }
