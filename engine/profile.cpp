@@ -132,17 +132,23 @@ class ArcTable {
   }
 
   // Eqs. 11-15: t where the integral from 0 reaches `target` (< total). The bracket (a, b)
-  // is the table cell holding the target; eq. 14 reduces to "b = f when the arc at f
-  // exceeds the target, else a = f", as the arc at a stays below it.
+  // starts as the whole lobe holding the target, so that tol alone decides where halving
+  // stops. Its first 14 halvings end in the table cell holding the target, found at once
+  // by a search of the table when tol asks for more. Eq. 14 reduces to "b = f when the
+  // arc at f exceeds the target, else a = f", as the arc at a stays below it.
   template <class F>
   double bisect(F&& f, double target, double tol) const {
     const int k = std::min(static_cast<int>(target / lobe()), lobes_ - 1);
     const double rest = target - k * lobe();
-    const auto above = std::upper_bound(cum_.begin(), cum_.end() - 1, rest);
-    const int j = std::max(static_cast<int>(above - cum_.begin()) - 1, 0);  // rest >= -0
-    double a = j * dt_, b = (j + 1) * dt_;
+    double a = 0, b = period_;
+    if (0.5 * dt_ >= tol) {
+      const auto above = std::upper_bound(cum_.begin(), cum_.end() - 1, rest);
+      const int j = std::max(static_cast<int>(above - cum_.begin()) - 1, 0);  // rest >= -0
+      a = j * dt_, b = (j + 1) * dt_;
+    }
     while (0.5 * (b - a) >= tol) {
       const double mid = 0.5 * (a + b);
+      const int j = std::clamp(static_cast<int>(mid / dt_), 0, cells - 1);
       (in_cell(j, mid, f(mid)) > rest ? b : a) = mid;
     }
     return k * period_ + 0.5 * (a + b);

@@ -14,6 +14,7 @@
 #include "db/sqlite.h"
 #include "engine/sha256.h"
 #include "engine/simulate.h"
+#include "tests/temp_dir.h"
 
 namespace cyclo {
 namespace {
@@ -27,19 +28,7 @@ const std::vector<std::string> kMetrics = [] {
   return names;
 }();
 
-// A fresh directory for one test's files, removed afterwards.
-class TempDir {
- public:
-  TempDir() {
-    std::string tmpl = (fs::temp_directory_path() / "cyclo-test-db-XXXXXX").string();
-    path_ = mkdtemp(tmpl.data());
-  }
-  ~TempDir() { fs::remove_all(path_); }
-  std::string file(const std::string& name) const { return (path_ / name).string(); }
-
- private:
-  fs::path path_;
-};
+using test::TempDir;
 
 StudyRecord make_study(const std::string& name,
                        std::vector<std::string> swept = {"profile.fd_step"}) {

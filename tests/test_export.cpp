@@ -16,24 +16,14 @@
 #include "engine/sha256.h"
 #include "runner/commands.h"
 #include "runner/errors.h"
+#include "tests/temp_dir.h"
 
 namespace cyclo {
 namespace {
 
 namespace fs = std::filesystem;
 
-class TempDir {
- public:
-  TempDir() {
-    std::string tmpl = (fs::temp_directory_path() / "cyclo-test-export-XXXXXX").string();
-    path_ = mkdtemp(tmpl.data());
-  }
-  ~TempDir() { fs::remove_all(path_); }
-  std::string file(const std::string& name) const { return (path_ / name).string(); }
-
- private:
-  fs::path path_;
-};
+using test::TempDir;
 
 const double kThird = 1.0 / 3.0;
 const double kTenth = 0.1 + 0.2;  // 0.30000000000000004

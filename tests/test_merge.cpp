@@ -15,24 +15,14 @@
 #include "engine/sha256.h"
 #include "runner/commands.h"
 #include "runner/errors.h"
+#include "tests/temp_dir.h"
 
 namespace cyclo {
 namespace {
 
 namespace fs = std::filesystem;
 
-class TempDir {
- public:
-  TempDir() {
-    std::string tmpl = (fs::temp_directory_path() / "cyclo-test-merge-XXXXXX").string();
-    path_ = mkdtemp(tmpl.data());
-  }
-  ~TempDir() { fs::remove_all(path_); }
-  std::string file(const std::string& name) const { return (path_ / name).string(); }
-
- private:
-  fs::path path_;
-};
+using test::TempDir;
 
 const std::vector<std::string> kMetrics = {"torque_out_p2p", "efficiency"};
 

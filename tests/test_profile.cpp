@@ -322,11 +322,30 @@ TEST(Discretization, ArcLengthPaperSettingsSpread) {
       "arc_length chord spread: paper (fd h=1e-2, tol 1e-5) +-%.2f%%, "
       "exact derivatives tol 1e-5 +-%.2f%%\n",
       100 * half_spread(fd), 100 * half_spread(exact));
-  EXPECT_GT(half_spread(fd), 1e-3);  // the paper's method is not exactly uniform...
-  EXPECT_LT(half_spread(fd), 0.10);  // ...MODEL.md: about +-7%
+  EXPECT_GT(half_spread(fd), 0.05);  // the paper's method is not exactly uniform...
+  EXPECT_LT(half_spread(fd), 0.09);  // ...MODEL.md: about +-7%
   // tol alone: each t_i within tol, i.e. within tol * max speed of its arc (MODEL.md: +-4%).
   EXPECT_LT(half_spread(exact), 2 * 1e-5 * speed_max / (exact.length / 4000));
   EXPECT_GT(half_spread(exact), 1e-3);
+}
+
+// tol decides where the halving stops at every value (eq. 15), not only below some bracket
+// width: each t_i is within tol of its exact value, so its arc is within tol times the
+// largest speed, and a coarser tol leaves larger errors.
+TEST(Discretization, BisectionToleranceSetsThePrecisionAtEveryValue) {
+  double previous = 0;
+  for (double tol : {1e-7, 1e-6, 1e-5, 1e-4, 1e-3}) {
+    ProfileOptions p = options(Discretization::arc_length, CurvatureMethod::analytic);
+    p.bisection_tol = tol;
+    const WheelProfile w = build(p);
+    double worst = 0;
+    for (int i = 0; i < w.size(); ++i)
+      worst = std::max(worst, std::abs(w.s[i] - i * w.length / w.size()));
+    std::printf("tol %.0e: largest arc error %.3e m\n", tol, worst);
+    EXPECT_LE(worst, tol * speed_max + 4e-10) << tol;
+    EXPECT_GT(worst, 3 * previous) << tol;  // a tenfold tol: several times the error
+    previous = worst;
+  }
 }
 
 // Total absolute curvature over the length: the mean |kappa| of the adaptive density.
