@@ -2,7 +2,10 @@
 #include <spdlog/spdlog.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
+#include <charconv>
 #include <cstdlib>
+#include <fmt/format.h>
 #include <iostream>
 
 #include "runner/build_info.h"
@@ -54,6 +57,17 @@ void setup_logging(const std::string& level_name) {
 
 }  // namespace
 
+CLI::Validator integer_in(long long lo, long long hi) {
+  return CLI::Validator(
+      [lo, hi](std::string& text) -> std::string {
+        long long v = 0;
+        const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+        if (ec == std::errc() && end == text.data() + text.size() && v >= lo && v <= hi) return "";
+        return fmt::format("expected an integer from {} to {}, got '{}'", lo, hi, text);
+      },
+      fmt::format("INT in [{} - {}]", lo, hi));
+}
+
 int run_cli(int argc, char** argv) {
   CLI::App app{
       "cyclo: dynamics of cycloidal gearboxes.\n"
@@ -73,6 +87,16 @@ int run_cli(int argc, char** argv) {
     CLI::App* sub = app.add_subcommand(c.name, c.help);
     sub->fallthrough();  // --log-level may follow the command name
     c.setup(*sub, action);
+  }
+
+  // A misspelt command would otherwise read as "A subcommand is required".
+  if (argc > 1 && argv[1][0] != '-' &&
+      std::none_of(std::begin(kCommands), std::end(kCommands),
+                   [&](const Command& c) { return std::string_view(argv[1]) == c.name; })) {
+    std::string names;
+    for (const auto& c : kCommands) names += names.empty() ? c.name : fmt::format(", {}", c.name);
+    std::cerr << fmt::format("cyclo: unknown command '{}' (commands: {}; cyclo --help)\n", argv[1], names);
+    return kExitBadInput;
   }
 
   try {

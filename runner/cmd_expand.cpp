@@ -45,10 +45,12 @@ int run_expand(const ExpandArgs& a) {
 void setup_expand(CLI::App& sub, Action& action) {
   auto a = std::make_shared<ExpandArgs>();
   sub.add_option("study", a->study, "Study file (YAML), e.g. studies/demo.yaml")->required();
-  sub.add_option("--limit", a->limit, "How many jobs to list (default 20)");
+  sub.add_option("--limit", a->limit, "How many jobs to list (default 20)")
+      ->check(integer_in(0, 1'000'000'000));
   sub.add_option("--set", a->sets, "Override a case value for every job: KEY=VALUE")
       ->type_name("KEY=VALUE");
-  sub.add_option("--max-jobs", a->max_jobs, "Refuse studies with more jobs (default 1000000)");
+  sub.add_option("--max-jobs", a->max_jobs, "Refuse studies with more jobs (default 1000000)")
+      ->check(integer_in(1, 1'000'000'000'000));
   sub.footer("Prints the job count and the first jobs with their ids and swept values; runs nothing.");
   sub.callback([&action, a] { action = [a] { return run_expand(*a); }; });
 }

@@ -4,6 +4,7 @@
 #include <spdlog/spdlog.h>
 
 #include <CLI/CLI.hpp>
+#include <charconv>
 #include <filesystem>
 #include <fmt/format.h>
 
@@ -16,6 +17,8 @@ namespace cyclo {
 
 namespace {
 
+constexpr long long kTenYears = 10LL * 365 * 24 * 3600;  // [s] no job timeout is longer
+
 struct RunArgs {
   std::string study, db, shard;
   std::vector<std::string> sets;
@@ -24,13 +27,16 @@ struct RunArgs {
   RunOptions options;
 };
 
-// "I/N" with 0 <= I < N.
+// "I/N" with 0 <= I < N <= 10^6 (a study has at most --max-jobs jobs).
 void parse_shard(const std::string& text, RunOptions& o) {
   int i = -1, n = 0;
-  char slash = 0, extra = 0;
-  if (std::sscanf(text.c_str(), "%d%c%d%c", &i, &slash, &n, &extra) != 3 || slash != '/' ||
-      n < 1 || i < 0 || i >= n)
-    throw InputError(fmt::format("--shard {}: expected I/N with 0 <= I < N, e.g. 0/4", text));
+  const char* end = text.data() + text.size();
+  const auto a = std::from_chars(text.data(), end, i);
+  const bool slash = a.ec == std::errc() && a.ptr != end && *a.ptr == '/';
+  const auto b = slash ? std::from_chars(a.ptr + 1, end, n) : a;
+  if (!slash || b.ec != std::errc() || b.ptr != end || n < 1 || n > 1'000'000 || i < 0 || i >= n)
+    throw InputError(
+        fmt::format("--shard {}: expected I/N with 0 <= I < N <= 1000000, e.g. 0/4", text));
   o.shard = i, o.shards = n;
 }
 
@@ -85,7 +91,8 @@ void setup_run(CLI::App& sub, Action& action) {
   auto a = std::make_shared<RunArgs>();
   sub.add_option("study", a->study, "Study file (YAML), e.g. studies/demo.yaml")->required();
   sub.add_option("--db", a->db, "Results database (default: the study's db:, else results.db)");
-  sub.add_option("-j,--jobs", a->threads, "Simulations at a time (default: the number of cores)");
+  sub.add_option("-j,--jobs", a->threads, "Simulations at a time (default: the number of cores)")
+      ->check(integer_in(1, 1024));
   sub.add_option("--set", a->sets, "Override a case value for every job: KEY=VALUE (recorded "
                                    "with the study; a swept key is refused)")
       ->type_name("KEY=VALUE");
@@ -96,7 +103,8 @@ void setup_run(CLI::App& sub, Action& action) {
                "Link the study name to its changed definition (stored results are kept)");
   sub.add_flag("--dry-run", a->options.dry_run, "Say what would run; run and write nothing");
   sub.add_option("--job-timeout", a->job_timeout,
-                 "Wall-clock limit per job in seconds; a job over it fails as 'timeout'");
+                 "Wall-clock limit per job in seconds; a job over it fails as 'timeout'")
+      ->check(integer_in(1, kTenYears));
   sub.add_option("--shard", a->shard,
                  "Run only shard I of N (job index mod N = I), by default into "
                  "results.shard-I-of-N.db")

@@ -264,7 +264,10 @@ void check_partition(const std::string& p) {
 }
 
 std::string absolute(const std::string& path) {
-  return fs::absolute(fs::path(path)).lexically_normal().string();
+  std::error_code ec;
+  const fs::path p = fs::absolute(fs::path(path), ec);
+  if (ec) throw InputError(fmt::format("{}: cannot make the path absolute: {}", path, ec.message()));
+  return p.lexically_normal().string();
 }
 
 Plan make_plan(const SlurmArgs& a) {
@@ -288,6 +291,8 @@ Plan make_plan(const SlurmArgs& a) {
   p.db = absolute(!a.db.empty() ? a.db : !s.db_path.empty() ? s.db_path : "results.db");
   p.out_dir = !a.out_dir.empty() ? absolute(a.out_dir) : fs::path(p.db).parent_path().string();
   const std::string db_name = fs::path(p.db).filename().string();
+  if (db_name.empty() || fs::is_directory(p.db))
+    throw InputError(fmt::format("--db {}: a directory; expected the merged database's file", p.db));
   if (fs::path(p.db).parent_path() == fs::path(p.out_dir) && db_name.starts_with("results.shard-") &&
       db_name.find("-of-") != std::string::npos && db_name.ends_with(".db"))
     throw InputError(fmt::format(
@@ -376,16 +381,16 @@ void setup_slurm(CLI::App& sub, Action& action) {
   sub.add_option("study", a->study, "Study file (YAML), e.g. studies/demo.yaml")->required();
   sub.add_option("--tasks", a->tasks,
                  "Array tasks, i.e. shards (default: one per job, at most 1000)")
-      ->check(CLI::PositiveNumber);
+      ->check(integer_in(1, 1'000'000));
   sub.add_option("--jobs-per-task", a->jobs_per_task,
                  "Jobs per array task instead: ceil(jobs / K) tasks")
-      ->check(CLI::PositiveNumber);
+      ->check(integer_in(1, 1'000'000'000));
   sub.add_option("--partition", a->partition, "Slurm partition (default: the cluster's default)");
   sub.add_option("--time", a->time,
                  "Time limit of each task, as Slurm writes it: 30, 2:00:00, 1-12");
   sub.add_option("--cpus-per-task", a->cpus,
                  "CPUs per task = simulations at a time in it (default 1)")
-      ->check(CLI::PositiveNumber);
+      ->check(integer_in(1, 1024));
   sub.add_option("--db", a->db, "The merged database (default: the study's db:, else results.db)")
       ->type_name("FILE");
   sub.add_option("--out-dir", a->out_dir, "Where the shards and logs go (default: beside --db)")

@@ -78,7 +78,8 @@ void setup_status(CLI::App& sub, Action& action) {
   auto a = std::make_shared<StatusArgs>();
   sub.add_option("--db", a->db, "Results database (default results.db)");
   sub.add_option("--study", a->study, "Only this study");
-  sub.add_option("--top", a->top, "How many slowest jobs to list (default 5)");
+  sub.add_option("--top", a->top, "How many slowest jobs to list (default 5)")
+      ->check(integer_in(0, 1'000'000));
   sub.footer("Counts per status for each study, the slowest jobs, the failed and diverged ones.");
   sub.callback([&action, a] { action = [a] { return run_status(*a); }; });
 }

@@ -36,12 +36,46 @@ TEST(Cli, HelpListsEveryCommand) {
 TEST(Cli, BadCommandOrOptionIsExit2WithUsage) {
   Output o = run_cyclo("frobnicate");
   EXPECT_EQ(o.code, 2);
-  EXPECT_NE(o.out.find("Usage"), std::string::npos) << o.out;
+  EXPECT_NE(o.out.find("unknown command 'frobnicate' (commands: profile, simulate, run,"),
+            std::string::npos)
+      << o.out;
   o = run_cyclo("profile --no-such-option x.yaml");
   EXPECT_EQ(o.code, 2);
   EXPECT_NE(o.out.find("Usage"), std::string::npos) << o.out;
   EXPECT_EQ(run_cyclo("").code, 2);
   EXPECT_EQ(run_cyclo("--log-level loud profile x.yaml").code, 2);
+}
+
+// Counts and limits are refused in plain words before anything runs, not wrapped around
+// (-j -5 meant "all cores", a timeout of 9999999999 s overflowed the clock, --shard's N
+// wrapped to another number).
+TEST(Cli, OutOfRangeCountsAreRefusedWithTheRange) {
+  const std::string demo = std::string(CYCLO_SOURCE_DIR) + "/studies/demo.yaml";
+  const struct {
+    std::string args, message;
+  } cases[] = {
+      {"run " + demo + " --dry-run -j -5", "--jobs: expected an integer from 1 to 1024, got '-5'"},
+      {"run " + demo + " --dry-run -j 2000000000", "--jobs: expected an integer from 1 to 1024"},
+      {"run " + demo + " --dry-run -j 2x", "--jobs: expected an integer from 1 to 1024, got '2x'"},
+      {"run " + demo + " --dry-run --job-timeout 9999999999",
+       "--job-timeout: expected an integer from 1 to 315360000"},
+      {"run " + demo + " --dry-run --shard 1/99999999999",
+       "--shard 1/99999999999: expected I/N with 0 <= I < N <= 1000000"},
+      {"run " + demo + " --dry-run --shard 3/3", "--shard 3/3: expected I/N"},
+      {"run " + demo + " --dry-run --shard 1/3x", "--shard 1/3x: expected I/N"},
+      {"expand " + demo + " --limit -3", "--limit: expected an integer from 0 to 1000000000"},
+      {"expand " + demo + " --max-jobs 0", "--max-jobs: expected an integer from 1"},
+      {"status --top -1", "--top: expected an integer from 0 to 1000000, got '-1'"},
+      {"slurm " + demo + " --tasks 0", "--tasks: expected an integer from 1 to 1000000, got '0'"},
+      {"slurm " + demo + " --cpus-per-task 0", "--cpus-per-task: expected an integer from 1 to 1024"},
+      {"slurm " + demo + " --jobs-per-task -2", "--jobs-per-task: expected an integer from 1"},
+      {"slurm " + demo + " --db /tmp/", "--db /tmp/: a directory; expected the merged database's file"},
+  };
+  for (const auto& c : cases) {
+    const Output o = run_cyclo(c.args);
+    EXPECT_EQ(o.code, 2) << c.args << "\n" << o.out;
+    EXPECT_NE(o.out.find(c.message), std::string::npos) << c.args << "\n" << o.out;
+  }
 }
 
 TEST(Cli, ProfileRefusesBadCaseWithItsPlace) {
