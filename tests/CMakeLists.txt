@@ -35,3 +35,12 @@ add_test(NAME slurm_integration
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm/integration.sh $<TARGET_FILE:cyclo>)
 set_tests_properties(slurm_integration PROPERTIES LABELS slow SKIP_RETURN_CODE 77 TIMEOUT 900
                      RUN_SERIAL TRUE)
+
+# MODEL.md §9: stored numbers come from IEEE basic operations, sqrt and engine/detmath only;
+# glibc's transcendentals pick code paths by CPU features, so cyclo must not import them.
+add_test(NAME no_libm_transcendentals COMMAND sh -c [=[
+symbols=$(nm -D --undefined-only "$1" | awk '{print $NF}') || exit 1
+case "$symbols" in *@GLIBC_*) ;; *) echo "nm lists no glibc imports of $1"; exit 1 ;; esac
+found=$(printf '%s\n' "$symbols" | grep -E '^(__)?(a?(sin|cos|tan)h?|atan2|sincos|exp|exp2|exp10|expm1|log|log2|log10|log1p|pow|cbrt|hypot|erfc?|lgamma|tgamma)[fl]?(_finite)?(@|$)|^_ZGV.*_(sin|cos|tan|atan2|exp|log|pow)f?(@|$)')
+[ -z "$found" ] || { echo "$1 imports libm transcendentals (use engine/detmath):"; echo "$found"; exit 1; }
+]=] sh $<TARGET_FILE:cyclo>)
