@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cstring>
 #include <cmath>
+#include <filesystem>
 #include <fmt/format.h>
 #include <fstream>
 #include <sstream>
@@ -18,19 +19,6 @@ namespace cyclo {
 namespace {
 
 constexpr int kIdentityFormat = 1;  // bump when the meaning of a stored case changes
-
-Origin origin_of(const YAML::Node& node, const std::string& file) {
-  const YAML::Mark m = node.Mark();
-  if (m.line < 0) return {file};
-  return {file, m.line + 1, m.column + 1};
-}
-
-std::string describe(const YAML::Node& v) {
-  if (v.IsScalar()) return fmt::format("\"{}\"", v.Scalar());
-  if (v.IsSequence()) return "a list";
-  if (v.IsMap()) return "a map";
-  return "nothing";
-}
 
 size_t edit_distance(std::string_view a, std::string_view b) {
   std::vector<size_t> row(b.size() + 1);
@@ -47,43 +35,26 @@ size_t edit_distance(std::string_view a, std::string_view b) {
   return row[b.size()];
 }
 
-bool is_key_prefix(std::string_view prefix) {
-  for (const auto& k : case_keys())
-    if (k.size() > prefix.size() && k.starts_with(prefix) && k[prefix.size()] == '.') return true;
-  return false;
-}
-
-// Reads a number; yaml-cpp also takes .inf and .nan, which validate() then refuses.
-bool as_number(const YAML::Node& v, double& out) {
-  if (!v.IsScalar()) return false;
-  try {
-    out = v.as<double>();
-    return true;
-  } catch (const YAML::Exception&) {
-    return false;
-  }
-}
-
 // Converts `v` to the type of `member`; returns "" or what was expected.
 template <class T>
 std::string convert(const YAML::Node& v, T& member) {
   double x = 0;
   if constexpr (std::is_same_v<T, double>) {
-    if (!as_number(v, x)) return "a number";
+    if (!read_number(v, x)) return "a number";
     member = x;
   } else if constexpr (std::is_same_v<T, int>) {
-    if (!as_number(v, x) || x != std::floor(x) || std::fabs(x) > 2e9) return "an integer";
+    if (!read_number(v, x) || x != std::floor(x) || std::fabs(x) > 2e9) return "an integer";
     member = static_cast<int>(x);
   } else if constexpr (std::is_same_v<T, std::optional<double>>) {
-    if (v.IsNull() || (v.IsScalar() && (v.Scalar() == "null" || v.Scalar() == "~"))) {
+    if (v.IsNull()) {  // a quoted "null" is a string
       member.reset();
     } else {
-      if (!as_number(v, x)) return "a number or null";
+      if (!read_number(v, x)) return "a number or null";
       member = x;
     }
   } else if constexpr (std::is_same_v<T, std::array<double, 2>>) {
     double a = 0, b = 0;
-    if (!v.IsSequence() || v.size() != 2 || !as_number(v[0], a) || !as_number(v[1], b))
+    if (!v.IsSequence() || v.size() != 2 || !read_number(v[0], a) || !read_number(v[1], b))
       return "a list of two numbers [begin, end]";
     member = {a, b};
   } else {  // an enumeration
@@ -122,8 +93,75 @@ std::string value_json(const T& v) {
 }  // namespace
 
 std::string Origin::prefix() const {
-  if (line > 0) return fmt::format("{}:{}:{}: ", where, line, column);
-  return where.empty() ? "" : where + ": ";
+  const std::string p = place();
+  return p.empty() ? "" : p + ": ";
+}
+
+std::string Origin::place() const {
+  return line > 0 ? fmt::format("{}:{}:{}", where, line, column) : where;
+}
+
+std::string duplicate_key(std::string_view key, const Origin& first) {
+  if (first.line == 0) return fmt::format("duplicate key {}", key);
+  return fmt::format("duplicate key {} (also at line {}, column {})", key, first.line,
+                     first.column);
+}
+
+Origin origin_of(const YAML::Node& node, const std::string& file) {
+  const YAML::Mark m = node.Mark();
+  if (m.line < 0) return {file};
+  return {file, m.line + 1, m.column + 1};
+}
+
+namespace {
+// yaml-cpp's tags: "?" for a plain scalar, "!" for a quoted one.
+bool is_plain_or_numeric(const YAML::Node& v) {
+  const std::string& tag = v.Tag();
+  return tag == "?" || tag == "tag:yaml.org,2002:int" || tag == "tag:yaml.org,2002:float";
+}
+}  // namespace
+
+std::string describe(const YAML::Node& v) {
+  if (v.IsScalar())
+    return fmt::format("{}\"{}\"", is_plain_or_numeric(v) ? "" : "the string ", v.Scalar());
+  if (v.IsSequence()) return "a list";
+  if (v.IsMap()) return "a map";
+  return "nothing";
+}
+
+std::optional<std::string> read_string(const YAML::Node& v) {
+  if (!v.IsScalar()) return std::nullopt;
+  return v.Scalar();
+}
+
+bool read_number(const YAML::Node& v, double& out) {
+  if (!v.IsScalar() || !is_plain_or_numeric(v)) return false;
+  try {
+    out = v.as<double>();
+    return true;
+  } catch (const YAML::Exception&) {
+    return false;
+  }
+}
+
+bool read_integer(const YAML::Node& v, long long& out) {
+  if (!v.IsScalar() || !is_plain_or_numeric(v)) return false;
+  try {
+    out = v.as<long long>();
+    return true;
+  } catch (const YAML::Exception&) {
+    return false;
+  }
+}
+
+std::string nearest_name(std::string_view name, std::span<const std::string> names) {
+  std::string best;
+  size_t best_d = std::max<size_t>(1, name.size() / 3) + 1;  // a slip, not another word
+  for (const auto& n : names) {
+    const size_t d = edit_distance(name, n);
+    if (d < best_d && n != name) best_d = d, best = n;
+  }
+  return best;
 }
 
 std::vector<std::string> case_keys() {
@@ -141,10 +179,17 @@ bool is_case_key(std::string_view key) {
   return std::find(keys.begin(), keys.end(), key) != keys.end();
 }
 
+bool is_case_section(std::string_view name) {
+  for (const auto& k : case_keys())
+    if (k.size() > name.size() && k.starts_with(name) && k[name.size()] == '.') return true;
+  return false;
+}
+
 std::string suggest_key(std::string_view key) {
   std::string best;
   size_t best_d = std::max<size_t>(3, key.size() / 4) + 1;
   auto consider = [&](std::string_view candidate) {
+    if (candidate == key) return;
     size_t d = edit_distance(key, candidate);
     if (d < best_d) best_d = d, best = candidate;
   };
@@ -155,7 +200,7 @@ std::string suggest_key(std::string_view key) {
     // A key written under the wrong section ("solver.points") still finds its name.
     std::string_view leaf = std::string_view(k).substr(k.rfind('.') + 1);
     std::string_view key_leaf = key.substr(key.rfind('.') + 1);
-    if (leaf == key_leaf && best.empty()) best = k;
+    if (leaf == key_leaf && best.empty() && k != key) best = k;
   }
   return best;
 }
@@ -164,11 +209,23 @@ void CaseBuilder::problem(const Origin& at, std::string message) {
   problems_.push_back(at.prefix() + message);
 }
 
+const Origin* CaseBuilder::origin(std::string_view key) const {
+  auto it = origins_.find(key);
+  return it == origins_.end() ? nullptr : &it->second;
+}
+
 void CaseBuilder::set(std::string_view key, const YAML::Node& value, const Origin& origin) {
   bool found = false;
   for_each_key(case_, [&](std::string_view k, auto& member) {
     if (k != key) return;
     found = true;
+    // One file setting a key twice (profile.points and profile: {points}) is a slip: a
+    // later file or --set overriding it is not.
+    if (const Origin* first = this->origin(key);
+        first && first->line > 0 && first->where == origin.where) {
+      problem(origin, duplicate_key(key, *first));
+      return;
+    }
     std::string expected = convert(value, member);
     if (!expected.empty())
       problem(origin, fmt::format("{}: expected {}, got {}", key, expected, describe(value)));
@@ -183,22 +240,54 @@ void CaseBuilder::set(std::string_view key, const YAML::Node& value, const Origi
 
 void CaseBuilder::apply_map(const YAML::Node& map, const std::string& file,
                             std::string_view prefix) {
+  apply(map, file, prefix, true);
+}
+
+void CaseBuilder::apply(const YAML::Node& map, const std::string& where, std::string_view prefix,
+                        bool positions) {
+  auto at = [&](const YAML::Node& n) { return positions ? origin_of(n, where) : Origin{where}; };
   if (!map.IsMap()) {
-    problem(origin_of(map, file),
-            fmt::format("expected a map of case keys{}, got {}",
-                        prefix.empty() ? "" : fmt::format(" under {}", prefix), describe(map)));
+    problem(at(map), fmt::format("expected a map of case keys{}, got {}",
+                                 prefix.empty() ? "" : fmt::format(" under {}", prefix),
+                                 describe(map)));
     return;
   }
+  // yaml-cpp keeps both entries of a key written twice in one map; YAML forbids it.
+  std::map<std::string, Origin, std::less<>> seen;
   for (const auto& item : map) {
-    const std::string name = item.first.as<std::string>();
-    const std::string key = prefix.empty() ? name : fmt::format("{}.{}", prefix, name);
-    if (is_case_key(key))
-      set(key, item.second, origin_of(item.second, file));
-    else if (is_key_prefix(key))
-      apply_map(item.second, file, key);
+    const std::optional<std::string> name = read_string(item.first);
+    if (!name) {
+      problem(at(item.first), fmt::format("expected a key name{}, got {}",
+                                          prefix.empty() ? "" : fmt::format(" under {}", prefix),
+                                          describe(item.first)));
+      continue;
+    }
+    const std::string key = prefix.empty() ? *name : fmt::format("{}.{}", prefix, *name);
+    if (auto [first, inserted] = seen.emplace(*name, at(item.first)); !inserted) {
+      problem(at(item.first), duplicate_key(key, first->second));
+      continue;
+    }
+    if (is_case_key(key))  // an empty value has no place of its own: its key's
+      set(key, item.second, at(item.second.IsNull() ? item.first : item.second));
+    else if (is_case_section(key))
+      apply(item.second, where, key, positions);
     else
-      set(key, item.second, origin_of(item.first, file));  // reports the unknown key
+      set(key, item.second, at(item.first));  // reports the unknown key
   }
+}
+
+void CaseBuilder::apply_text(const std::string& text, const std::string& file) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    problem({file, e.mark.line + 1, e.mark.column + 1}, "not valid YAML: " + e.msg);
+    return;
+  }
+  if (root.IsNull())  // no text, or only comments
+    problem({file}, "the file is empty, expected a map of case keys");
+  else
+    apply_map(root, file);
 }
 
 void CaseBuilder::set_argument(std::string_view assignment) {
@@ -215,7 +304,23 @@ void CaseBuilder::set_argument(std::string_view assignment) {
     problem(origin, fmt::format("the value is not valid YAML: {}", e.msg));
     return;
   }
-  set(assignment.substr(0, eq), value, origin);
+  const std::string_view key = assignment.substr(0, eq);
+  if (is_case_section(key)) {  // a section takes a map of its keys, as in a file
+    if (value.IsMap()) {
+      apply(value, origin.where, key, false);
+    } else {
+      const std::vector<std::string> keys = case_keys();
+      const std::string example = *std::find_if(keys.begin(), keys.end(), [&](const auto& k) {
+        return k.starts_with(key) && k[key.size()] == '.';
+      });
+      problem(origin, fmt::format("{} is a section: expected a map of its keys ({}={{{}: ...}}) "
+                                  "or a dotted key ({}=...), got {}",
+                                  key, key, example.substr(key.size() + 1), example,
+                                  describe(value)));
+    }
+    return;
+  }
+  set(key, value, origin);
 }
 
 const Case& CaseBuilder::check() {
@@ -238,7 +343,11 @@ const Case& CaseBuilder::check() {
   return case_;
 }
 
-std::string read_file(const std::string& path) {
+std::string read_file(const std::string& path, std::string_view what) {
+  std::error_code ec;
+  // A directory opens as a stream that reads nothing.
+  if (std::filesystem::is_directory(path, ec))
+    throw InputError(fmt::format("{}: is a directory, expected {}", path, what));
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(fmt::format("{}: cannot read the file", path));
   std::stringstream ss;
@@ -246,26 +355,15 @@ std::string read_file(const std::string& path) {
   return ss.str();
 }
 
-namespace {
-YAML::Node parse_yaml(const std::string& text, const std::string& label) {
-  try {
-    return YAML::Load(text);
-  } catch (const YAML::Exception& e) {
-    throw InputError(fmt::format("{}:{}:{}: not valid YAML: {}", label, e.mark.line + 1,
-                                 e.mark.column + 1, e.msg));
-  }
-}
-}  // namespace
-
 Case parse_case(const std::string& text, const std::string& label) {
   CaseBuilder b;
-  b.apply_map(parse_yaml(text, label), label);
+  b.apply_text(text, label);
   return b.check();
 }
 
 Case load_case(const std::string& path, std::span<const std::string> sets) {
   CaseBuilder b;
-  b.apply_map(parse_yaml(read_file(path), path), path);
+  b.apply_text(read_file(path, "a case file (YAML)"), path);
   for (const auto& s : sets) b.set_argument(s);
   return b.check();
 }
@@ -355,6 +453,20 @@ std::string assign_number(Case& c, int k, double x) {
     }
   });
   return expected;
+}
+
+std::optional<double> key_number(const Case& c, int k) {
+  std::optional<double> x;
+  int i = 0;
+  for_each_key(c, [&](std::string_view, const auto& m) {
+    using T = std::decay_t<decltype(m)>;
+    if (i++ != k) return;
+    if constexpr (std::is_same_v<T, double> || std::is_same_v<T, int>)
+      x = static_cast<double>(m);
+    else if constexpr (std::is_same_v<T, std::optional<double>>)
+      x = m;
+  });
+  return x;
 }
 
 bool is_numeric_key(int k) {

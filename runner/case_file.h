@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <map>
+#include <optional>
 #include <span>
 #include <string>
 #include <string_view>
@@ -24,7 +25,24 @@ struct Origin {
   int line = 0;  // 0: no position
   int column = 0;
   std::string prefix() const;  // "file:line:col: " or "label: "
+  std::string place() const;   // "file:line:col" or "label"
 };
+
+// Where `node` was written in `file`.
+Origin origin_of(const YAML::Node& node, const std::string& file);
+// The message for `key` written a second time in a file, `first` the first time.
+std::string duplicate_key(std::string_view key, const Origin& first);
+// A value as messages name it: "600", the string "600", a list, a map, nothing.
+std::string describe(const YAML::Node& v);
+// The text of a scalar; nullopt for a list, a map or nothing (yaml-cpp would say "null").
+std::optional<std::string> read_string(const YAML::Node& v);
+// A number written as one: a scalar without quotes or a !!str tag ("600" and !!str 600 are
+// strings). yaml-cpp also takes .inf and .nan, which validate() then refuses.
+bool read_number(const YAML::Node& v, double& out);
+// The same for a whole number that fits a long long.
+bool read_integer(const YAML::Node& v, long long& out);
+// The closest of `names` to a misspelt one, or "" when none is close.
+std::string nearest_name(std::string_view name, std::span<const std::string> names);
 
 // A case being assembled from several sources; problems are collected, then reported
 // together by check().
@@ -34,6 +52,8 @@ class CaseBuilder {
 
   // Applies a YAML map of (nested or dotted) case keys read from `file`.
   void apply_map(const YAML::Node& map, const std::string& file, std::string_view prefix = "");
+  // Parses a whole case file's text and applies it.
+  void apply_text(const std::string& text, const std::string& file);
   // Sets one key from a YAML scalar/sequence; `origin` is where it was written.
   void set(std::string_view key, const YAML::Node& value, const Origin& origin);
   // Applies "KEY=VALUE" (VALUE parsed as YAML), as given to --set.
@@ -47,8 +67,14 @@ class CaseBuilder {
   const std::vector<std::string>& problems() const { return problems_; }
   // Records a problem without a key of the case (e.g. a study's own keys).
   void problem(const Origin& at, std::string message);
+  // Where `key` was last set, or nullptr when it keeps the base value.
+  const Origin* origin(std::string_view key) const;
 
  private:
+  // apply_map; values given through --set have no position of their own.
+  void apply(const YAML::Node& map, const std::string& where, std::string_view prefix,
+             bool positions);
+
   Case case_;
   std::map<std::string, Origin, std::less<>> origins_;
   std::vector<std::string> problems_;
@@ -60,13 +86,16 @@ class CaseBuilder {
 Case load_case(const std::string& path, std::span<const std::string> sets = {});
 // Parses a case from YAML (or JSON) text; `label` names it in messages.
 Case parse_case(const std::string& text, const std::string& label);
-// Reads a whole file; InputError naming it when it cannot be read.
-std::string read_file(const std::string& path);
+// Reads a whole file; InputError naming it when it cannot be read or is a directory
+// (`what` says what was expected instead, e.g. "a case file (YAML)").
+std::string read_file(const std::string& path, std::string_view what = "a file");
 
 // Every case key, in the order of for_each_key.
 std::vector<std::string> case_keys();
 bool is_case_key(std::string_view key);
-// The closest known key to a misspelt one, or "" when none is close.
+// True for a section of keys ("profile", "gearbox.backlash").
+bool is_case_section(std::string_view name);
+// The closest known key to a misspelt one (never the name itself), or "" when none is close.
 std::string suggest_key(std::string_view key);
 
 // The fully resolved case as JSON with nested objects in key order and floats in
@@ -92,6 +121,8 @@ void copy_key(const Case& from, Case& to, int k);
 std::string assign_number(Case& c, int k, double x);
 // True when key k holds a number (so that generators such as linspace apply to it).
 bool is_numeric_key(int k);
+// The value of key k as a number; nullopt when it is not numeric or is null.
+std::optional<double> key_number(const Case& c, int k);
 // A 128-bit fingerprint of every value of the case: equal for equal cases (for telling
 // the jobs of one study apart; the job id is job_hash()).
 std::pair<uint64_t, uint64_t> case_fingerprint(const Case& c);

@@ -6,10 +6,13 @@
 #include <cmath>
 #include <filesystem>
 #include <fmt/format.h>
+#include <limits>
+#include <map>
 
 #include "engine/detmath.h"
 #include "db/json.h"
 #include "engine/sha256.h"
+#include "engine/simulate.h"
 #include "runner/errors.h"
 #include "runner/splitmix.h"
 #include "runner/text.h"
@@ -18,9 +21,13 @@ namespace cyclo {
 
 namespace {
 
-Origin at(const YAML::Node& n, const std::string& file) {
-  const YAML::Mark m = n.Mark();
-  return m.line < 0 ? Origin{file} : Origin{file, m.line + 1, m.column + 1};
+Origin at(const YAML::Node& n, const std::string& file) { return origin_of(n, file); }
+
+// Sizes of sweeps that may not fit a long long saturate, so that --max-jobs refuses them.
+constexpr long long kTooMany = std::numeric_limits<long long>::max();
+long long saturating_add(long long a, long long b) { return a > kTooMany - b ? kTooMany : a + b; }
+long long saturating_mul(long long a, long long b) {
+  return a != 0 && b > kTooMany / a ? kTooMany : a * b;
 }
 
 // Collects a study's problems and throws them together.
@@ -43,7 +50,7 @@ class Problems {
 // with cycle-walking), so a Latin hypercube of any size needs no stored permutation.
 uint64_t permute(uint64_t i, uint64_t n, uint64_t key) {
   int half = 1;
-  while ((uint64_t{1} << (2 * half)) < n) ++half;
+  while (half < 32 && (uint64_t{1} << (2 * half)) < n) ++half;
   const uint64_t mask = (uint64_t{1} << half) - 1;
   do {
     uint64_t l = i >> half, r = i & mask;
@@ -70,7 +77,7 @@ double log_lerp(double a, double b, double u) {
 
 class StudyParser {
  public:
-  StudyParser(Study& s, Problems& p) : s_(s), p_(p) {}
+  StudyParser(Study& s, Problems& p, long long max_jobs) : s_(s), p_(p), max_jobs_(max_jobs) {}
 
   // Values written together (one list entry, or a single value): converted, and checked
   // for the bounds of their own keys; combinations with other keys are checked per job.
@@ -87,8 +94,9 @@ class StudyParser {
       add(single_key, single_name, map_or_value);
     } else {
       for (const auto& item : map_or_value) {
-        const int k = key(item.first);
-        if (k >= 0) add(k, item.first.as<std::string>(), item.second);
+        std::string name;
+        const int k = key(item.first, name);
+        if (k >= 0) add(k, name, item.second);
       }
     }
     bool ok = b.problems().empty();
@@ -125,9 +133,20 @@ class StudyParser {
     return a;
   }
 
-  int key(const YAML::Node& k) {
-    const std::string name = k.as<std::string>();
+  // The index of a swept key (its name in `name`), or -1 after reporting it.
+  int key(const YAML::Node& k, std::string& name) {
+    const std::optional<std::string> text = read_string(k);
+    if (!text) {
+      p_.add(at(k, s_.path), fmt::format("expected a case key, got {}", describe(k)));
+      return -1;
+    }
+    name = *text;
     const int idx = key_index(name);
+    if (idx < 0 && is_case_section(name)) {
+      p_.add(at(k, s_.path), fmt::format("{} is a section; sweep its keys by their dotted "
+                                         "names ({}.KEY)", name, name));
+      return -1;
+    }
     if (idx < 0) {
       const std::string hint = suggest_key(name);
       p_.add(at(k, s_.path), fmt::format("unknown key {} in the sweep{}", name,
@@ -168,14 +187,12 @@ class StudyParser {
 
   template <class Push>
   void generator(int k, const std::string& name, const YAML::Node& v, Push& push) {
-    const std::string kind = v.begin()->first.as<std::string>();
+    const std::string kind = v.begin()->first.Scalar();  // values() matched it
     const YAML::Node args = v.begin()->second;
     const Origin o = at(args, s_.path);
     double a = 0, b = 0, c = 0;
-    try {
-      if (!args.IsSequence() || args.size() != 3) throw YAML::Exception({}, "");
-      a = args[0].as<double>(), b = args[1].as<double>(), c = args[2].as<double>();
-    } catch (const YAML::Exception&) {
+    if (!args.IsSequence() || args.size() != 3 || !read_number(args[0], a) ||
+        !read_number(args[1], b) || !read_number(args[2], c)) {
       p_.add(o, fmt::format("{}: {} expects three numbers", name, kind));
       return;
     }
@@ -184,11 +201,12 @@ class StudyParser {
       return;
     }
     if (kind == "range") {
-      if (!(c != 0) || !std::isfinite(a + b + c) || (b - a) / c > 1e7) {
+      if (!(c != 0) || !std::isfinite(a + b + c) || (b - a) / c > kMaxValues) {
         p_.add(o, fmt::format("{}: range: [start, stop, step] needs a finite step that "
                               "reaches stop", name));
         return;
       }
+      if (!fits(std::ceil((b - a) / c), o, name, "range")) return;
       for (long long i = 0;; ++i) {
         const double x = a + static_cast<double>(i) * c;
         if (c > 0 ? x >= b : x <= b) break;
@@ -196,11 +214,12 @@ class StudyParser {
       }
       return;
     }
-    const long long n = static_cast<long long>(c);
-    if (c != std::floor(c) || n < 1 || n > 10'000'000) {
+    if (!(c >= 1) || c != std::floor(c) || c > kMaxValues) {
       p_.add(o, fmt::format("{}: {}: [a, b, n] needs a whole number n >= 1", name, kind));
       return;
     }
+    if (!fits(c, o, name, kind)) return;
+    const long long n = static_cast<long long>(c);
     if (kind == "logspace" && !(a > 0 && b > 0)) {
       p_.add(o, fmt::format("{}: logspace needs positive bounds", name));
       return;
@@ -214,13 +233,24 @@ class StudyParser {
     }
   }
 
+  // Values are held per generator (a case each), so one that alone gives more values than
+  // the study may have jobs is refused before they are made.
+  bool fits(double count, const Origin& o, const std::string& name, const std::string& kind) {
+    if (count <= static_cast<double>(max_jobs_)) return true;
+    p_.add(o, fmt::format("{}: {} gives {} values, more than --max-jobs {}", name, kind,
+                          static_cast<long long>(count), max_jobs_));
+    return false;
+  }
+
   void block(const YAML::Node& node) {
     const Origin o = at(node, s_.path);
-    if (!node.IsMap() || node.size() != 1) {
+    const std::optional<std::string> name =
+        node.IsMap() && node.size() == 1 ? read_string(node.begin()->first) : std::nullopt;
+    if (!name) {
       p_.add(o, "a sweep block is a map with one of grid, zip, list, centered, random");
       return;
     }
-    const std::string kind = node.begin()->first.as<std::string>();
+    const std::string kind = *name;
     const YAML::Node body = node.begin()->second;
     SweepBlock b{};
     b.origin = o;
@@ -231,8 +261,9 @@ class StudyParser {
         return;
       }
       for (const auto& item : body) {
-        const int k = key(item.first);
-        if (k >= 0) b.axes.push_back(values(k, item.first.as<std::string>(), item.second));
+        std::string name;
+        const int k = key(item.first, name);
+        if (k >= 0) b.axes.push_back(values(k, name, item.second));
       }
       if (b.kind == SweepBlock::Kind::zip)
         for (const auto& axis : b.axes)
@@ -279,30 +310,39 @@ class StudyParser {
     const std::vector<Assignment> center = values_together(body["center"]);
     b.entries.push_back(center);
     for (const auto& item : body["steps"]) {
-      const std::string name = item.first.as<std::string>();
-      const int k = key(item.first);
+      std::string name;
+      const int k = key(item.first, name);
       if (k < 0) continue;
       auto c = std::find_if(center.begin(), center.end(), [&](auto& a) { return a.key == k; });
-      double step = 0, count = 0, x0 = 0;
-      const Origin o = at(item.second, s_.path);
-      try {
-        step = item.second[0].as<double>(), count = item.second[1].as<double>();
-      } catch (const YAML::Exception&) {
-        count = -1;
-      }
-      if (!item.second.IsSequence() || item.second.size() != 2 || count < 1 ||
-          count != std::floor(count) || !std::isfinite(step)) {
+      const YAML::Node steps = item.second;
+      const Origin o = at(steps, s_.path);
+      double step = 0, count = 0;
+      if (!steps.IsSequence() || steps.size() != 2 || !read_number(steps[0], step) ||
+          !read_number(steps[1], count) || !std::isfinite(step) || !(count >= 1) ||
+          count != std::floor(count)) {
         p_.add(o, fmt::format("{}: steps are [step, count] with a whole count >= 1", name));
+        continue;
+      }
+      // Each step is two jobs, held as cases.
+      const long long jobs = static_cast<long long>(b.entries.size());
+      if (count > static_cast<double>((max_jobs_ - jobs) / 2)) {
+        p_.add(o, fmt::format("{}: a count of {} gives more than --max-jobs {} jobs", name,
+                              count, max_jobs_));
         continue;
       }
       if (c == center.end() || !is_numeric_key(k)) {
         p_.add(o, fmt::format("{}: a stepped key needs a numeric value in center", name));
         continue;
       }
-      x0 = YAML::Load(key_json(c->holder, name)).as<double>();
+      const std::optional<double> x0 = key_number(c->holder, k);
+      if (!x0) {
+        p_.add(c->origin, fmt::format("{}: the centre of a stepped key must be a number, not null",
+                                      name));
+        continue;
+      }
       for (int sign : {+1, -1})
-        for (int j = 1; j <= static_cast<int>(count); ++j) {
-          auto a = number(k, name, x0 + sign * j * step, o);
+        for (long long j = 1; j <= static_cast<long long>(count); ++j) {
+          auto a = number(k, name, *x0 + static_cast<double>(sign * j) * step, o);
           if (!a) continue;
           std::vector<Assignment> e = center;
           for (auto& x : e)
@@ -318,30 +358,28 @@ class StudyParser {
       p_.add(o, "random: expected {samples: N, seed: S, vary: {KEY: {uniform: [a, b]}}}");
       return;
     }
-    try {
-      b.samples = body["samples"].as<long long>();
-      b.seed = body["seed"] ? body["seed"].as<uint64_t>() : 0;
-    } catch (const YAML::Exception&) {
-      p_.add(o, "random: samples and seed are whole numbers");
+    long long seed = 0;
+    if (!read_integer(body["samples"], b.samples) ||
+        (body["seed"] && (!read_integer(body["seed"], seed) || seed < 0))) {
+      p_.add(o, "random: samples and seed are whole numbers (seed >= 0)");
       return;
     }
+    b.seed = static_cast<uint64_t>(seed);
     if (b.samples < 1) p_.add(at(body["samples"], s_.path), "random: samples must be >= 1");
     for (const auto& item : body["vary"]) {
-      const std::string name = item.first.as<std::string>();
-      const int k = key(item.first);
+      std::string name;
+      const int k = key(item.first, name);
       if (k < 0) continue;
       const YAML::Node d = item.second;
       const Origin vo = at(d, s_.path);
-      const bool is_map = d.IsMap() && d.size() == 1;
-      const std::string dist = is_map ? d.begin()->first.as<std::string>() : "";
+      const std::optional<std::string> dist =
+          d.IsMap() && d.size() == 1 ? read_string(d.begin()->first) : std::nullopt;
+      const YAML::Node bounds = dist ? d.begin()->second : YAML::Node();
       double lo = 0, hi = 0;
-      bool ok = is_map && (dist == "uniform" || dist == "loguniform") && is_numeric_key(k);
-      if (ok) try {
-          lo = d.begin()->second[0].as<double>(), hi = d.begin()->second[1].as<double>();
-          ok = d.begin()->second.size() == 2 && lo < hi && (dist == "uniform" || lo > 0);
-        } catch (const YAML::Exception&) {
-          ok = false;
-        }
+      const bool ok = dist && (*dist == "uniform" || *dist == "loguniform") &&
+                      is_numeric_key(k) && bounds.IsSequence() && bounds.size() == 2 &&
+                      read_number(bounds[0], lo) && read_number(bounds[1], hi) && lo < hi &&
+                      (*dist == "uniform" || lo > 0);
       if (!ok) {
         p_.add(vo, fmt::format("{}: expected {{uniform: [a, b]}} or {{loguniform: [a, b]}} "
                                "with a < b (and a > 0 for loguniform) on a numeric key", name));
@@ -349,13 +387,15 @@ class StudyParser {
       }
       // Both bounds must be valid values of the key.
       if (number(k, name, lo, vo) && number(k, name, hi, vo))
-        b.variables.push_back({k, dist == "loguniform", lo, hi, vo});
+        b.variables.push_back({k, *dist == "loguniform", lo, hi, vo});
     }
   }
 
  private:
+  static constexpr double kMaxValues = 1e7;  // per generator, whatever --max-jobs says
   Study& s_;
   Problems& p_;
+  long long max_jobs_;
 };
 
 void apply(const std::vector<Assignment>& list, Case& c) {
@@ -435,7 +475,7 @@ long long SweepBlock::size() const {
   switch (kind) {
     case Kind::grid: {
       long long n = 1;
-      for (const auto& a : axes) n = a.empty() ? 0 : (n > (1LL << 40) ? n : n * static_cast<long long>(a.size()));
+      for (const auto& a : axes) n = saturating_mul(n, static_cast<long long>(a.size()));
       return n;
     }
     case Kind::zip:
@@ -451,7 +491,7 @@ long long SweepBlock::size() const {
 
 long long Study::raw_size() const {
   long long n = 0;
-  for (const auto& b : blocks) n += b.size();
+  for (const auto& b : blocks) n = saturating_add(n, b.size());
   return n;
 }
 
@@ -473,10 +513,108 @@ std::string Study::definition_sha256() const {
   return h.hex();
 }
 
+namespace {
+
+// YAML forbids a key twice in one map, but yaml-cpp keeps both: the study refuses them at
+// every level but the root's set:, whose case keys CaseBuilder checks.
+void refuse_duplicate_keys(const YAML::Node& n, const std::string& file, Problems& p,
+                           bool root) {
+  if (n.IsSequence())
+    for (const auto& item : n) refuse_duplicate_keys(item, file, p, false);
+  if (!n.IsMap()) return;
+  std::map<std::string, Origin> seen;
+  for (const auto& item : n) {
+    if (const std::optional<std::string> k = read_string(item.first)) {
+      if (auto [first, inserted] = seen.emplace(*k, at(item.first, file)); !inserted)
+        p.add(at(item.first, file), duplicate_key(*k, first->second));
+      if (root && *k == "set") continue;
+    }
+    refuse_duplicate_keys(item.second, file, p, false);
+  }
+}
+
+// A channel's name without its sleeve and pin numbers ("force_ext_#", "fn_w#_i#").
+std::string channel_shape(std::string_view name) {
+  std::string shape;
+  for (char ch : name)
+    if (!std::isdigit(static_cast<unsigned char>(ch)) || shape.empty() || shape.back() != '#')
+      shape += std::isdigit(static_cast<unsigned char>(ch)) ? '#' : ch;
+  return shape;
+}
+
+// timeseries: {every: N, channels: [NAME, ...]}: the names are those the base case records
+// (any sleeve or pin number of their kind when the study sweeps how many there are).
+void read_timeseries(const YAML::Node& t, Study& s, Problems& p) {
+  if (!t.IsMap()) {
+    p.add(at(t, s.path), fmt::format("timeseries: expected {{every: STEPS, channels: [NAME, "
+                                     "...]}}, got {}", describe(t)));
+    return;
+  }
+  static const std::vector<std::string> kKeys = {"every", "channels"};
+  for (const auto& item : t) {
+    const std::optional<std::string> k = read_string(item.first);
+    if (k && std::find(kKeys.begin(), kKeys.end(), *k) != kKeys.end()) continue;
+    const std::string hint = k ? nearest_name(*k, kKeys) : "";
+    p.add(at(item.first, s.path),
+          fmt::format("timeseries: unknown key {} (expected every or channels){}",
+                      k ? *k : describe(item.first),
+                      hint.empty() ? "" : " — did you mean " + hint + "?"));
+  }
+  s.timeseries.every = 10;
+  if (const YAML::Node every = t["every"]) {
+    long long n = 0;
+    if (!read_integer(every, n) || n < 1 || n > std::numeric_limits<int>::max())
+      p.add(at(every, s.path), fmt::format("timeseries.every: expected a whole number of "
+                                           "steps >= 1, got {}", describe(every)));
+    else
+      s.timeseries.every = static_cast<int>(n);
+  }
+  const YAML::Node channels = t["channels"];
+  if (!channels) return;
+  if (!channels.IsSequence() || channels.size() == 0) {
+    p.add(at(channels, s.path),
+          fmt::format("timeseries.channels: expected a list of channel names (leave it out to "
+                      "store every channel), got {}", describe(channels)));
+    return;
+  }
+  std::vector<std::string> names;
+  try {
+    names = channel_names(*build_model(s.base));
+  } catch (const std::invalid_argument& e) {
+    p.add({s.case_path}, e.what());
+    return;
+  }
+  const bool counts_swept = std::any_of(s.swept.begin(), s.swept.end(), [](int k) {
+    return k == key_index("gearbox.sleeves") || k == key_index("gearbox.output.pins");
+  });
+  for (const auto& ch : channels) {
+    const std::optional<std::string> name = read_string(ch);
+    if (!name) {
+      p.add(at(ch, s.path), fmt::format("timeseries.channels: expected a channel name, got {}",
+                                        describe(ch)));
+      continue;
+    }
+    const bool known =
+        std::find(names.begin(), names.end(), *name) != names.end() ||
+        (counts_swept && std::any_of(names.begin(), names.end(), [&](const std::string& n) {
+           return channel_shape(n) == channel_shape(*name);
+         }));
+    if (known) {
+      s.timeseries.channels.push_back(*name);
+      continue;
+    }
+    const std::string hint = nearest_name(*name, names);
+    p.add(at(ch, s.path), fmt::format("timeseries.channels: unknown channel {}{}", *name,
+                                      hint.empty() ? "" : " — did you mean " + hint + "?"));
+  }
+}
+
+}  // namespace
+
 Study load_study(const std::string& path, std::span<const std::string> sets, long long max_jobs) {
   Study s;
   s.path = path;
-  s.yaml_text = read_file(path);
+  s.yaml_text = read_file(path, "a study file (YAML)");
   s.sets.assign(sets.begin(), sets.end());
   YAML::Node root;
   try {
@@ -488,40 +626,62 @@ Study load_study(const std::string& path, std::span<const std::string> sets, lon
   Problems p;
   if (!root.IsMap()) throw InputError(path + ": a study file is a YAML map (study:, case:, sweep:)");
   for (const auto& item : root) {
-    const std::string k = item.first.as<std::string>();
-    if (!kStudyKeys.contains(k))
+    const std::optional<std::string> k = read_string(item.first);
+    if (!k)
+      p.add(at(item.first, path), fmt::format("expected a study key (study, description, case, "
+                                              "set, sweep, timeseries or db), got {}",
+                                              describe(item.first)));
+    else if (!kStudyKeys.contains(*k))
       p.add(at(item.first, path),
             fmt::format("unknown study key {} (expected study, description, case, set, sweep, "
-                        "timeseries or db){}", k,
-                        is_case_key(k) || suggest_key(k) != ""
+                        "timeseries or db){}", *k,
+                        is_case_key(*k) || suggest_key(*k) != ""
                             ? " — case keys go under set: or sweep:" : ""));
   }
+  refuse_duplicate_keys(root, path, p, true);
   for (const char* required : {"study", "case", "sweep"})
     if (!root[required]) p.add({path}, fmt::format("missing key {}:", required));
   p.throw_if_any();
 
-  s.name = root["study"].as<std::string>();
-  if (!is_word(s.name, "_-"))
+  // The study's own strings; yaml-cpp would read a list or map as nothing and null as "null".
+  auto text = [&](const char* key) {
+    const YAML::Node n = root[key];
+    const std::optional<std::string> v = read_string(n);
+    if (!v) {
+      Origin o = at(n, path);
+      for (const auto& item : root)  // an empty value has no place of its own: its key's
+        if (n.IsNull() && item.first.Scalar() == key) o = at(item.first, path);
+      p.add(o, fmt::format("{}: expected a string, got {}", key, describe(n)));
+    }
+    return v.value_or("");
+  };
+  s.name = text("study");
+  if (p.empty() && !is_word(s.name, "_-"))
     p.add(at(root["study"], path),
           fmt::format("study: the name '{}' may use only letters, digits, _ and -", s.name));
-  if (root["description"]) s.description = root["description"].as<std::string>();
+  if (root["description"] && !root["description"].IsNull()) s.description = text("description");
+  const std::string case_name = text("case");
+  if (root["db"]) {
+    s.db_path = text("db");
+    if (s.db_path.empty() && root["db"].IsScalar())
+      p.add(at(root["db"], path), "db: expected a file name, got an empty string");
+  }
+  p.throw_if_any();
   const std::filesystem::path dir = std::filesystem::path(path).parent_path();
-  s.case_path = (dir / root["case"].as<std::string>()).lexically_normal().string();
-  if (root["db"]) s.db_path = root["db"].as<std::string>();
+  s.case_path = (dir / case_name).lexically_normal().string();
   try {
     s.case_text = read_file(s.case_path);
   } catch (const InputError&) {
-    p.add(at(root["case"], path), fmt::format("case: cannot read the case file {}", s.case_path));
+    std::error_code ec;
+    p.add(at(root["case"], path),
+          fmt::format("case: cannot read the case file {}{}", s.case_path,
+                      std::filesystem::is_directory(s.case_path, ec) ? " (it is a directory)" : ""));
     p.throw_if_any();
   }
 
   // The base of every job: the case file, then the study's set:, then --set.
   CaseBuilder base;
-  try {
-    base.apply_map(YAML::Load(s.case_text), s.case_path);
-  } catch (const YAML::Exception& e) {
-    p.add({s.case_path, e.mark.line + 1, e.mark.column + 1}, "not valid YAML: " + e.msg);
-  }
+  base.apply_text(s.case_text, s.case_path);
   if (root["set"]) base.apply_map(root["set"], path);
   for (const auto& a : sets) base.set_argument(a);
   try {
@@ -531,36 +691,24 @@ Study load_study(const std::string& path, std::span<const std::string> sets, lon
   }
   p.throw_if_any();
 
-  if (root["timeseries"]) {
-    const YAML::Node t = root["timeseries"];
-    try {
-      s.timeseries.every = t["every"] ? t["every"].as<int>() : 10;
-      if (t["channels"])
-        for (const auto& ch : t["channels"]) s.timeseries.channels.push_back(ch.as<std::string>());
-      if (s.timeseries.every < 1) throw YAML::Exception({}, "");
-    } catch (const YAML::Exception&) {
-      p.add(at(t, path), "timeseries: expected {every: STEPS >= 1, channels: [NAME, ...]}");
-    }
-  }
-
-  StudyParser parser(s, p);
+  StudyParser parser(s, p, max_jobs);
   const YAML::Node sweep = root["sweep"];
   if (!sweep.IsSequence())
     p.add(at(sweep, path), "sweep: expected a list of blocks (- grid: ..., - zip: ..., ...)");
   else
     for (const auto& block : sweep) parser.block(block);
+  if (root["timeseries"]) read_timeseries(root["timeseries"], s, p);
   p.throw_if_any();
 
   // --set may not fight the sweep.
-  for (const auto& a : sets) {
-    const std::string key = a.substr(0, a.find('='));
-    if (std::find(s.swept.begin(), s.swept.end(), key_index(key)) != s.swept.end())
-      p.add({"--set " + a}, fmt::format("{} is swept by the study; it cannot also be set", key));
-  }
+  for (const std::string& name : s.swept_names())
+    if (const Origin* o = base.origin(name); o && o->where.starts_with("--set "))
+      p.add(*o, fmt::format("{} is swept by the study; it cannot also be set", name));
   const long long n = s.raw_size();
   if (n == 0) p.add(at(sweep, path), "the study has no jobs");
   if (n > max_jobs)
-    p.add(at(sweep, path), fmt::format("the study has {} jobs, more than --max-jobs {}", n, max_jobs));
+    p.add(at(sweep, path), fmt::format("the study has {}{} jobs, more than --max-jobs {}",
+                                       n == kTooMany ? "over " : "", n, max_jobs));
   p.throw_if_any();
   return s;
 }

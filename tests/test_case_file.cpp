@@ -2,10 +2,14 @@
 #include <gtest/gtest.h>
 #include <yaml-cpp/yaml.h>
 
+#include <filesystem>
+#include <fstream>
 #include <string>
 
 #include "runner/case_file.h"
 #include "runner/errors.h"
+#include "tests/command.h"
+#include "tests/temp_dir.h"
 
 using namespace cyclo;
 
@@ -154,6 +158,113 @@ TEST(CaseErrors, SetArgumentsAreNamedInMessages) {
 TEST(CaseErrors, MissingFileAndBadYamlAreInputErrors) {
   EXPECT_THROW(load_case("/nonexistent/case.yaml"), InputError);
   EXPECT_THROW(parse_case("profile: [1, 2", "bad.yaml"), InputError);
+}
+
+TEST(CaseErrors, KeysThatAreNotNamesAreRefusedWithTheirPlace) {
+  EXPECT_NE(error_of("? [a, b]\n: 1\n").find("case.yaml:1:3: expected a key name, got a list"),
+            std::string::npos)
+      << error_of("? [a, b]\n: 1\n");
+  const std::string e = error_of("profile:\n  ? {a: 1}\n  : 2\n");
+  EXPECT_NE(e.find("case.yaml:2:5: expected a key name under profile, got a map"), std::string::npos)
+      << e;
+}
+
+TEST(CaseErrors, CommandsRefuseKeysThatAreNotNames) {
+  // Once an uncaught yaml-cpp conversion (exit 134).
+  test::TempDir dir;
+  std::ofstream(dir.file("k.yaml")) << "? [a, b]\n: 1\n";
+  for (const char* command : {"simulate", "profile"}) {
+    const auto o = test::run_cyclo(std::string(command) + " " + test::shell_quote(dir.file("k.yaml")));
+    EXPECT_EQ(o.code, 2) << command << ": " << o.out;
+    EXPECT_NE(o.out.find("k.yaml:1:3: expected a key name, got a list"), std::string::npos)
+        << o.out;
+  }
+}
+
+TEST(CaseErrors, KeysWrittenTwiceAreRefusedWithBothPlaces) {
+  std::string e = error_of("profile: {points: 600, points: 700}\n");
+  EXPECT_NE(e.find("case.yaml:1:24: duplicate key profile.points (also at line 1, column 11)"),
+            std::string::npos)
+      << e;
+  e = error_of("profile: {points: 600}\nprofile.points: 700\n");
+  EXPECT_NE(e.find("case.yaml:2:17: duplicate key profile.points (also at line 1, column 19)"),
+            std::string::npos)
+      << e;
+  e = error_of("profile: {points: 600}\nprofile: {fd_step: 1.0e-3}\n");
+  EXPECT_NE(e.find("case.yaml:2:1: duplicate key profile (also at line 1, column 1)"),
+            std::string::npos)
+      << e;
+  // A later source overriding the file is no repeat.
+  EXPECT_EQ(error_of("profile: {points: 600}\n", {"profile.points=700"}), "");
+}
+
+TEST(CaseErrors, QuotedNumbersAreStrings) {
+  // --set profile.points='!!str 600' once set 600: a string is not a number.
+  EXPECT_NE(error_of("{}", {"profile.points=!!str 600"})
+                .find("--set profile.points=!!str 600: profile.points: expected an integer, "
+                      "got the string \"600\""),
+            std::string::npos);
+  EXPECT_NE(error_of("contact:\n  damping: '300'\n")
+                .find("case.yaml:2:12: contact.damping: expected a number, got the string \"300\""),
+            std::string::npos);
+  EXPECT_NE(error_of("stiffness: {k_max: \"null\"}").find("expected a number or null, got the "
+                                                         "string \"null\""),
+            std::string::npos);
+  EXPECT_NE(error_of("metrics: {window: [0.1, '0.2']}").find("a list of two numbers"),
+            std::string::npos);
+  // Plain, explicitly typed and null values still read.
+  EXPECT_EQ(error_of("profile: {points: !!int 600}\nstiffness: {k_max: null}\n"), "");
+  EXPECT_EQ(error_of("{}", {"stiffness.k_max=null", "profile.curvature='analytic'"}), "");
+}
+
+TEST(CaseErrors, EmptyValuesArePlacedAtTheirKey) {
+  const std::string e = error_of("profile:\n  points:\n");
+  EXPECT_NE(e.find("case.yaml:2:3: profile.points: expected an integer, got nothing"),
+            std::string::npos)
+      << e;
+}
+
+TEST(CaseErrors, DirectoriesAndEmptyFilesAreNamedAsSuch) {
+  test::TempDir dir;
+  std::filesystem::create_directory(dir.file("cases"));
+  std::ofstream(dir.file("empty.yaml")) << "";
+  std::ofstream(dir.file("comments.yaml")) << "# nothing yet\n";
+  auto message = [](const std::string& path) -> std::string {
+    try {
+      load_case(path);
+    } catch (const InputError& e) {
+      return e.what();
+    }
+    return "";
+  };
+  EXPECT_EQ(message(dir.file("cases")), dir.file("cases") + ": is a directory, expected a case file (YAML)");
+  EXPECT_EQ(message(dir.file("empty.yaml")),
+            dir.file("empty.yaml") + ": the file is empty, expected a map of case keys");
+  EXPECT_EQ(message(dir.file("comments.yaml")),
+            dir.file("comments.yaml") + ": the file is empty, expected a map of case keys");
+}
+
+TEST(CaseFile, SetGivesASectionItsKeysAsInAFile) {
+  const std::string sets[] = {"profile={points: 600, curvature: analytic}"};
+  const Case c = load_case(kPaper, sets);
+  EXPECT_EQ(c.profile.points, 600);
+  EXPECT_EQ(c.profile.curvature, CurvatureMethod::analytic);
+  EXPECT_NE(error_of("{}", {"profile={points: 2}"})
+                .find("--set profile={points: 2}: profile.points: must be at least 3"),
+            std::string::npos);
+  EXPECT_NE(error_of("{}", {"profile={pionts: 600}"})
+                .find("--set profile={pionts: 600}: unknown key profile.pionts — did you mean "
+                      "profile.points?"),
+            std::string::npos);
+  // A section given a value is told what it takes; a name is never its own suggestion.
+  const std::string e = error_of("{}", {"gearbox.backlash=5"});
+  EXPECT_NE(e.find("--set gearbox.backlash=5: gearbox.backlash is a section: expected a map of "
+                   "its keys (gearbox.backlash={equidistant: ...}) or a dotted key "
+                   "(gearbox.backlash.equidistant=...), got \"5\""),
+            std::string::npos)
+      << e;
+  EXPECT_EQ(suggest_key("profile"), "");
+  EXPECT_EQ(suggest_key("profil"), "profile");
 }
 
 TEST(CaseIdentity, TypedValuesHashAlike) {

@@ -3,11 +3,13 @@
 
 #include <cmath>
 #include <filesystem>
+#include <fmt/format.h>
 #include <fstream>
 #include <set>
 
 #include "runner/errors.h"
 #include "runner/study.h"
+#include "tests/command.h"
 
 using namespace cyclo;
 namespace fs = std::filesystem;
@@ -38,6 +40,18 @@ class StudyFile : public ::testing::Test {
     Job j;
     while (seq.next(j)) out.push_back(j);
     return out;
+  }
+  // The InputError of a study file with exactly this text ("" if none).
+  std::string error_of_text(const std::string& text, long long max_jobs = 1'000'000) {
+    const fs::path p = dir_ / "s.yaml";
+    std::ofstream(p) << text;
+    try {
+      Study s = load_study(p.string(), {}, max_jobs);
+      jobs(s);
+    } catch (const InputError& e) {
+      return e.what();
+    }
+    return "";
   }
   std::string error(const std::string& sweep, const std::string& extra = "",
                     std::vector<std::string> sets = {}) {
@@ -224,4 +238,186 @@ TEST_F(StudyFile, LargeStudiesExpandLazily) {
   }
   EXPECT_EQ(n, 100'000);
   EXPECT_EQ(last_h, 1.0);
+}
+
+TEST_F(StudyFile, ValuesAndKeysOfTheWrongKindAreRefusedWithTheirPlace) {
+  // Each once an uncaught yaml-cpp conversion (exit 134).
+  const std::string sweep = "sweep:\n  - grid: {contact.damping: [1]}\n";
+  struct Bad {
+    std::string text, expect;
+  } cases[] = {
+      {"study: {a: 1}\ncase: cases/paper.yaml\n" + sweep, "s.yaml:1:8: study: expected a string, got a map"},
+      {"study: x\ncase: [x]\n" + sweep, "s.yaml:2:7: case: expected a string, got a list"},
+      {"study: x\ncase: cases/paper.yaml\ndb: {a: 1}\n" + sweep, "s.yaml:3:5: db: expected a string, got a map"},
+      {"study: x\ncase: cases/paper.yaml\ndescription: [1]\n" + sweep,
+       "s.yaml:3:14: description: expected a string, got a list"},
+      {"study: x\ncase: cases/paper.yaml\n? [a]\n: 1\n" + sweep, "s.yaml:3:3: expected a study key"},
+      {"study: x\ncase: cases/paper.yaml\nsweep:\n  - grid: {[profile.points]: [500]}\n",
+       "s.yaml:4:12: expected a case key, got a list"},
+      {"study: x\ncase: cases/paper.yaml\nsweep:\n  - {[grid]: {contact.damping: [1]}}\n",
+       "s.yaml:4:5: a sweep block is a map with one of grid, zip, list, centered, random"},
+      {"study: x\ncase: cases/paper.yaml\nsweep:\n  - list: [{[a]: 1}]\n",
+       "s.yaml:4:13: expected a case key, got a list"},
+      {"study: x\ncase: cases/paper.yaml\nsweep:\n  - random: {samples: 2, vary: {contact.damping: {[u]: [1, 2]}}}\n",
+       "s.yaml:4:50: contact.damping: expected {uniform: [a, b]}"},
+      {"study: x\ncase: cases/paper.yaml\nsweep:\n  - random: {samples: 2, vary: {contact.damping: {uniform: 3}}}\n",
+       "s.yaml:4:50: contact.damping: expected {uniform: [a, b]}"},
+      {"study: x\ncase: cases/paper.yaml\nsweep:\n  - centered: {center: {contact.damping: 300}, steps: {contact.damping: 5}}\n",
+       "contact.damping: steps are [step, count]"},
+      {"study: x\ncase: cases/paper.yaml\nsweep:\n  - grid: {profile: [1]}\n",
+       "s.yaml:4:12: profile is a section; sweep its keys by their dotted names (profile.KEY)"},
+  };
+  for (const auto& bad : cases) {
+    const std::string e = error_of_text(bad.text);
+    EXPECT_NE(e.find(bad.expect), std::string::npos) << bad.text << " gave: " << e;
+  }
+}
+
+TEST_F(StudyFile, CommandsRefuseValuesOfTheWrongKind) {
+  const fs::path p = dir_ / "s.yaml";
+  std::ofstream(p) << "study: {a: 1}\ncase: cases/paper.yaml\nsweep:\n  - grid: {contact.damping: [1]}\n";
+  const auto o = test::run_cyclo("expand " + test::shell_quote(p.string()));
+  EXPECT_EQ(o.code, 2) << o.out;
+  EXPECT_NE(o.out.find("s.yaml:1:8: study: expected a string, got a map"), std::string::npos) << o.out;
+}
+
+TEST_F(StudyFile, EmptyNameOrDatabaseIsRefused) {
+  // Once named "null", its results in a file named null.
+  const std::string rest = "case: cases/paper.yaml\nsweep:\n  - grid: {contact.damping: [1]}\n";
+  EXPECT_NE(error_of_text("study:\n" + rest).find("s.yaml:1:1: study: expected a string, got nothing"),
+            std::string::npos);
+  EXPECT_NE(error_of_text("study: ''\n" + rest).find("s.yaml:1:8: study: the name '' may use only"),
+            std::string::npos);
+  EXPECT_NE(error_of_text("study: x\ndb:\n" + rest).find("s.yaml:2:1: db: expected a string, got nothing"),
+            std::string::npos);
+  EXPECT_NE(error_of_text("study: x\ndb: ''\n" + rest)
+                .find("s.yaml:2:5: db: expected a file name, got an empty string"),
+            std::string::npos);
+  EXPECT_EQ(error_of_text("study: x\ndescription:\n" + rest), "");
+}
+
+TEST_F(StudyFile, ANullCentreIsRefused) {
+  const std::string e = error("  - centered: {center: {stiffness.k_min: null}, steps: {stiffness.k_min: [1, 2]}}\n");
+  EXPECT_NE(e.find("study.yaml:4:42: stiffness.k_min: the centre of a stepped key must be a "
+                   "number, not null"),
+            std::string::npos)
+      << e;
+}
+
+TEST_F(StudyFile, CountsOutOfRangeAreRefusedBeforeTheValuesAreMade) {
+  // Two 2^63 - 1 (or 2^62) sample counts once wrapped negative and passed --max-jobs.
+  for (const char* n : {"9223372036854775807", "4611686018427387904"}) {
+    const std::string block = fmt::format(
+        "  - random: {{samples: {}, vary: {{contact.damping: {{uniform: [100, 500]}}}}}}\n", n);
+    const std::string e = error(block + block);
+    EXPECT_NE(e.find("study.yaml:4:3: the study has over 9223372036854775807 jobs, more than "
+                     "--max-jobs 1000000"),
+              std::string::npos)
+        << e;
+  }
+  std::string e = error("  - grid: {contact.damping: {linspace: [100, 300, 10000000]}}\n");
+  EXPECT_NE(e.find("study.yaml:4:40: contact.damping: linspace gives 10000000 values, more than "
+                   "--max-jobs 1000000"),
+            std::string::npos)
+      << e;
+  e = error("  - grid: {contact.damping: {range: [100, 300, 1.0e-4]}}\n");
+  EXPECT_NE(e.find("contact.damping: range gives 2000000 values, more than --max-jobs 1000000"),
+            std::string::npos)
+      << e;
+  // A step count that no int holds once expanded only the centre.
+  for (const char* count : {"1e12", "3e9"}) {
+    e = error(fmt::format("  - centered: {{center: {{contact.damping: 300}}, steps: "
+                          "{{contact.damping: [100, {}]}}}}\n", count));
+    EXPECT_NE(e.find("study.yaml:4:73: contact.damping: a count of"), std::string::npos) << e;
+    EXPECT_NE(e.find("gives more than --max-jobs 1000000 jobs"), std::string::npos) << e;
+  }
+  e = error("  - centered: {center: {contact.damping: 300}, steps: {contact.damping: [100, 2.5]}}\n");
+  EXPECT_NE(e.find("contact.damping: steps are [step, count] with a whole count >= 1"),
+            std::string::npos)
+      << e;
+  // The limit follows --max-jobs.
+  EXPECT_NE(error_of_text("study: x\ncase: cases/paper.yaml\nsweep:\n"
+                          "  - grid: {contact.damping: {linspace: [100, 300, 11]}}\n", 10)
+                .find("linspace gives 11 values, more than --max-jobs 10"),
+            std::string::npos);
+}
+
+TEST_F(StudyFile, TimeseriesTakesKnownKeysAndChannels) {
+  const std::string grid = "  - grid: {contact.damping: [100]}\n";
+  const Study s = load_study(write(grid, "timeseries: {every: 5, channels: [torque_out, fn_w2_i8]}\n"));
+  EXPECT_EQ(s.timeseries.every, 5);
+  EXPECT_EQ(s.timeseries.channels, (std::vector<std::string>{"torque_out", "fn_w2_i8"}));
+  std::string e = error(grid, "timeseries: {every: 100, channels: [bogus, torque_ot], evry: 2}\n");
+  EXPECT_NE(e.find("study.yaml:3:37: timeseries.channels: unknown channel bogus\n"), std::string::npos) << e;
+  EXPECT_NE(e.find("study.yaml:3:44: timeseries.channels: unknown channel torque_ot — did you mean "
+                   "torque_out?"),
+            std::string::npos)
+      << e;
+  EXPECT_NE(e.find("study.yaml:3:56: timeseries: unknown key evry (expected every or channels) — "
+                   "did you mean every?"),
+            std::string::npos)
+      << e;
+  e = error(grid, "timeseries: {every: 1.5, channels: t}\n");
+  EXPECT_NE(e.find("study.yaml:3:21: timeseries.every: expected a whole number of steps >= 1, got "
+                   "\"1.5\""),
+            std::string::npos)
+      << e;
+  EXPECT_NE(e.find("study.yaml:3:36: timeseries.channels: expected a list of channel names"),
+            std::string::npos)
+      << e;
+  EXPECT_NE(error(grid, "timeseries: {every: 0}\n").find("timeseries.every: expected a whole number"),
+            std::string::npos);
+  EXPECT_NE(error(grid, "timeseries: 10\n").find("study.yaml:3:13: timeseries: expected {every:"),
+            std::string::npos);
+  // Sleeves that only some jobs have are known when the study sweeps their count.
+  EXPECT_NE(error(grid, "timeseries: {channels: [force_ext_20]}\n").find("unknown channel force_ext_20"),
+            std::string::npos);
+  EXPECT_EQ(error("  - grid: {gearbox.sleeves: [16, 20]}\n", "timeseries: {channels: [force_ext_20]}\n"),
+            "");
+}
+
+TEST_F(StudyFile, KeysWrittenTwiceAreRefusedWithBothPlaces) {
+  std::string e = error_of_text(
+      "study: x\ncase: cases/paper.yaml\nstudy: y\n"
+      "sweep:\n  - grid: {contact.damping: [1], contact.damping: [2]}\n"
+      "  - list: [{contact.damping: 1, contact.damping: 2}]\n"
+      "  - random: {samples: 2, samples: 3, vary: {contact.damping: {uniform: [1, 2]}}}\n");
+  for (const char* expect : {"s.yaml:3:1: duplicate key study (also at line 1, column 1)",
+                             "s.yaml:5:34: duplicate key contact.damping (also at line 5, column 12)",
+                             "s.yaml:6:33: duplicate key contact.damping (also at line 6, column 13)",
+                             "s.yaml:7:26: duplicate key samples (also at line 7, column 14)"})
+    EXPECT_NE(e.find(expect), std::string::npos) << expect << " not in: " << e;
+  e = error_of_text("study: x\ncase: cases/paper.yaml\nset: {solver.dt: 1.0e-5, solver.dt: 2.0e-5}\n"
+                    "sweep:\n  - grid: {contact.damping: [1]}\n");
+  EXPECT_NE(e.find("s.yaml:3:26: duplicate key solver.dt (also at line 3, column 7)"),
+            std::string::npos)
+      << e;
+  EXPECT_EQ(e.find("duplicate key set"), std::string::npos) << e;
+}
+
+TEST_F(StudyFile, SetOfASectionCannotTouchSweptKeys) {
+  EXPECT_NE(error("  - grid: {profile.points: [500, 600]}\n", "", {"profile={points: 700}"})
+                .find("--set profile={points: 700}: profile.points is swept by the study; it "
+                      "cannot also be set"),
+            std::string::npos);
+  EXPECT_EQ(error("  - grid: {profile.points: [500, 600]}\n", "", {"profile={fd_step: 1.0e-3}"}), "");
+}
+
+TEST_F(StudyFile, ADirectoryOrEmptyFileAsTheCaseIsNamedAsSuch) {
+  fs::create_directory(dir_ / "dir");
+  std::ofstream(dir_ / "empty.yaml") << "";
+  const std::string sweep = "sweep:\n  - grid: {contact.damping: [1]}\n";
+  EXPECT_NE(error_of_text("study: x\ncase: dir\n" + sweep)
+                .find("s.yaml:2:7: case: cannot read the case file " + (dir_ / "dir").string() +
+                      " (it is a directory)"),
+            std::string::npos);
+  EXPECT_NE(error_of_text("study: x\ncase: empty.yaml\n" + sweep)
+                .find("empty.yaml: the file is empty, expected a map of case keys"),
+            std::string::npos);
+  try {
+    load_study(dir_.string());
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()), dir_.string() + ": is a directory, expected a study file (YAML)");
+  }
 }
