@@ -96,10 +96,16 @@ std::optional<std::string> export_timeseries(ResultsDb& db, const std::string& j
   q.bind(1, job);
   if (!q.step()) return std::nullopt;
   const std::vector<std::string> columns = json_strings(c, q.text(0));
+  const std::string_view data = q.blob(1);
+  // store() writes whole rows of columns.size() doubles; anything else was changed since.
+  if (columns.empty() || data.size() % (sizeof(double) * columns.size()) != 0)
+    throw sql::Error(fmt::format(
+        "{}: the stored time series of job {} is damaged: {} columns and {} bytes of data, "
+        "expected at least one column and whole rows of 8 bytes per column",
+        c.path(), job, columns.size(), data.size()));
   std::string out;
   for (size_t i = 0; i < columns.size(); ++i) out += (i ? "," : "") + csv_field(columns[i]);
   out += '\n';
-  const std::string_view data = q.blob(1);
   for (size_t i = 0; i < data.size() / sizeof(double); ++i) {
     double x;
     std::memcpy(&x, data.data() + i * sizeof x, sizeof x);

@@ -11,7 +11,10 @@
 #include <cassert>
 #include <cctype>
 #include <charconv>
+#include <chrono>
+#include <filesystem>
 #include <set>
+#include <thread>
 
 #include "db/json.h"
 #include "db/sqlite.h"
@@ -114,10 +117,20 @@ bool is_empty(sql::Connection& db) {
 // whether it is empty. Reads only, so a refused file is left as it was.
 bool check_file(sql::Connection& db) {
   const std::string& path = db.path();
+  // One snapshot: another process creating the file commits between two reads otherwise,
+  // and its tables would then seem to lack its application_id.
+  sql::Transaction snapshot(db, sql::Transaction::read);
   long long app = 0;
   try {
     app = pragma(db, "application_id");
   } catch (const sql::Error&) {
+    const int code = sqlite3_extended_errcode(db.handle());
+    if (((code & 0xff) == SQLITE_READONLY || (code & 0xff) == SQLITE_CANTOPEN) &&
+        !sql::directory_writable(path))
+      throw sql::Error(fmt::format(
+          "{0}: cannot read it in a read-only directory ({1}): SQLite needs to create "
+          "{0}-shm there. Open it once where the directory is writable.",
+          path, sqlite3_errmsg(db.handle())));
     throw sql::Error(fmt::format(
         "{}: not a SQLite database, or a damaged one ({}); it was left unchanged. Name a "
         "cyclo results database, or a new file to create one.",
@@ -136,6 +149,24 @@ bool check_file(sql::Connection& db) {
         "cyclo that wrote it (e.g. its `cyclo export`), or write to a new database file.",
         path, version, kSchemaVersion));
   return false;
+}
+
+// Two connections switching one new file to WAL at once both hold a shared lock and want
+// the exclusive one: SQLite fails one of them at once instead of waiting (its busy handler
+// would deadlock), so that one waits here and tries again.
+void enable_wal(sql::Connection& db) {
+  using namespace std::chrono_literals;
+  for (auto waited = 0ms;; waited += 10ms) {
+    try {
+      db.exec("PRAGMA journal_mode = WAL");
+      return;
+    } catch (const sql::Error&) {
+      if ((sqlite3_extended_errcode(db.handle()) & 0xff) != SQLITE_BUSY ||
+          waited.count() >= sql::Connection::kBusyTimeoutMs)
+        throw;
+    }
+    std::this_thread::sleep_for(10ms);
+  }
 }
 
 void create_schema(sql::Connection& db) {
@@ -224,6 +255,15 @@ struct StoreStatements {
   sql::Statement provenance, job, clear_metrics, metric, clear_series, series;
 };
 
+// `path`, unless it names a directory (SQLite would say only "disk I/O error").
+const std::string& database_file(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec))
+    throw sql::Error(
+        fmt::format("{} is a directory, expected a results database file", path));
+  return path;
+}
+
 }  // namespace
 
 struct ResultsDb::Impl {
@@ -247,15 +287,21 @@ std::string parameter_column(const std::string& key) {
 }
 
 ResultsDb::ResultsDb(const std::string& path, sql::Open mode)
-    : impl_(std::make_unique<Impl>(path, mode)) {
+    : impl_(std::make_unique<Impl>(database_file(path), mode)) {
   sql::Connection& db = impl_->db;
   const bool empty = check_file(db);
+  // An empty file is a new database to a writer; to a reader it holds nothing yet.
   if (empty && mode != sql::Open::create)
-    throw sql::Error(fmt::format("{}: an empty file, not a cyclo results database", path));
+    throw sql::Error(fmt::format(
+        "{0}: an empty database, it holds no results yet (`cyclo run STUDY --db {0}` stores "
+        "some)",
+        path));
   // WAL: readers never block the writer nor see half a job; NORMAL: a commit survives a
   // crash of the process (only a power cut may lose the last ones), at no fsync per job.
-  if (mode != sql::Open::read_only)
-    db.exec("PRAGMA journal_mode = WAL; PRAGMA synchronous = NORMAL");
+  if (mode != sql::Open::read_only) {
+    enable_wal(db);
+    db.exec("PRAGMA synchronous = NORMAL");
+  }
   db.exec("PRAGMA foreign_keys = ON");
   if (empty) create_schema(db);
 }

@@ -1,14 +1,63 @@
 #include "db/sqlite.h"
 
 #include <fmt/format.h>
+#include <unistd.h>
+
+#include <cctype>
+#include <filesystem>
 
 namespace cyclo::sql {
 
+namespace {
+
+namespace fs = std::filesystem;
+
+// `path` as a file: URI, every byte but unreserved ones and '/' percent-encoded (RFC 3986),
+// so that '?', '#' or '%' in a file name stay part of the name.
+std::string file_uri(const std::string& path) {
+  std::string uri = "file:";
+  for (unsigned char ch : path) {
+    if (std::isalnum(ch) || ch == '/' || ch == '-' || ch == '.' || ch == '_' || ch == '~')
+      uri += static_cast<char>(ch);
+    else
+      uri += fmt::format("%{:02X}", ch);
+  }
+  return uri;
+}
+
+bool nonempty_file(const std::string& path) {
+  std::error_code ec;
+  return fs::is_regular_file(path, ec) && fs::file_size(path, ec) > 0;
+}
+
+}  // namespace
+
+bool directory_writable(const std::string& path) {
+  const fs::path dir = fs::path(path).parent_path();
+  return access(dir.empty() ? "." : dir.c_str(), W_OK) == 0;
+}
+
 Connection::Connection(const std::string& path, Open mode) : path_(path) {
-  const int flags = mode == Open::read_only ? SQLITE_OPEN_READONLY
-                    : mode == Open::create  ? SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE
-                                            : SQLITE_OPEN_READWRITE;
-  if (sqlite3_open_v2(path.c_str(), &db_, flags, nullptr) != SQLITE_OK) {
+  int flags = mode == Open::read_only ? SQLITE_OPEN_READONLY
+              : mode == Open::create  ? SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE
+                                      : SQLITE_OPEN_READWRITE;
+  std::string name = path;
+  // Even a reader of a WAL database creates PATH-shm beside it, which a read-only directory
+  // forbids. With no -shm there, no connection has the file open; with no -wal content
+  // either, the file alone holds every commit and is read as immutable (no locks, no -shm);
+  // only a writer with more rights there, starting while it reads, would go unseen.
+  if (mode == Open::read_only && path != ":memory:" && !directory_writable(path) &&
+      !fs::exists(path + "-shm")) {
+    if (nonempty_file(path + "-wal"))
+      throw Error(fmt::format(
+          "{0}: cannot create {0}-shm: the directory is read-only, and {0}-wal holds commits "
+          "not yet in {0}. Open it once where the directory is writable (or copy the three "
+          "files to one that is).",
+          path));
+    name = file_uri(path) + "?immutable=1";
+    flags |= SQLITE_OPEN_URI;
+  }
+  if (sqlite3_open_v2(name.c_str(), &db_, flags, nullptr) != SQLITE_OK) {
     std::string msg = db_ ? sqlite3_errmsg(db_) : "out of memory";
     sqlite3_close(db_);
     db_ = nullptr;

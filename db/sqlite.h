@@ -18,12 +18,16 @@ struct Error : std::runtime_error {
 
 enum class Open { read_only, read_write, create };
 
+// Whether this process may create files beside `path` (its -wal, -shm, a temporary file).
+bool directory_writable(const std::string& path);
+
 class Statement;
 
 class Connection {
  public:
   // Opens the database file at `path` (creating it with Open::create); waits up to
-  // kBusyTimeoutMs for another process's lock before giving up.
+  // kBusyTimeoutMs for another process's lock before giving up. Open::read_only also
+  // reads a database in a directory it cannot write to.
   Connection(const std::string& path, Open mode);
   ~Connection();
   Connection(const Connection&) = delete;

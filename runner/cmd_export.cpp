@@ -57,6 +57,7 @@ std::string series_table(ResultsDb& db, const ExportArgs& a) {
 int run_export(const ExportArgs& a) {
   if (a.study.empty() == a.job.empty())
     throw InputError("give --study NAME (a study's table) or --timeseries JOB (a job's series)");
+  refuse_output_over_database(a.out, a.db);
   std::string text;
   try {
     ResultsDb db(a.db, sql::Open::read_only);

@@ -5,8 +5,11 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <charconv>
+#include <cmath>
 #include <filesystem>
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include "db/sqlite.h"
 #include "runner/case_file.h"
@@ -54,6 +57,29 @@ Outcomes run_golden_study(const std::string& study_file, const std::string& db_p
   return now;
 }
 
+// A misspelt --study would otherwise compare nothing and pass.
+void require_study(ResultsDb& db, const std::string& study) {
+  if (study.empty() || db.study(study)) return;
+  const auto names = db.study_names();
+  throw InputError(fmt::format("{}: no study '{}' (studies: {})", db.path(), study,
+                               names.empty() ? "none" : fmt::format("{}", fmt::join(names, ", "))));
+}
+
+// An option's value: all of `text` a T that `ok` accepts (CLI11 would take -1 for an
+// unsigned seed as 2^64 - 1, and NaN as a tolerance that lets everything pass).
+template <class T, class Ok>
+CLI::Validator number_check(const char* expected, Ok ok) {
+  return CLI::Validator(
+      [expected, ok](std::string& text) -> std::string {
+        T x{};
+        const auto r = std::from_chars(text.data(), text.data() + text.size(), x);
+        if (r.ec != std::errc() || r.ptr != text.data() + text.size() || !ok(x))
+          return fmt::format("expected {}, got '{}'", expected, text);
+        return "";
+      },
+      "");
+}
+
 int run_repro(const ReproArgs& a) {
   const int threads = a.threads > 0 ? a.threads : omp_get_num_procs();
   const Tolerances tol = load_tolerances(a.tolerances, {a.rtol, a.atol});
@@ -62,6 +88,7 @@ int run_repro(const ReproArgs& a) {
     if (!a.golden.empty()) {
       std::string study_file;
       stored = parse_golden(read_file(a.golden), a.golden, &study_file);
+      if (stored.empty() && !a.update) throw InputError(a.golden + ": no jobs to compare with");
       const auto dir = std::filesystem::path(a.golden).parent_path();
       now = run_golden_study((dir / study_file).lexically_normal().string(), a.db, threads);
       if (a.update) {
@@ -76,6 +103,8 @@ int run_repro(const ReproArgs& a) {
     } else if (!a.against.empty()) {
       if (a.db.empty()) throw InputError("--against OLD needs --db NEW");
       ResultsDb old_db(a.against, sql::Open::read_only), new_db(a.db, sql::Open::read_only);
+      require_study(old_db, a.study);
+      require_study(new_db, a.study);
       stored = load_outcomes(old_db, a.study);
       now = load_outcomes(new_db, a.study);
       // Compare the jobs both hold; the others are listed, not counted as drift.
@@ -86,9 +115,13 @@ int run_repro(const ReproArgs& a) {
       for (const auto& [id, j] : now) only_new += !stored.count(id);
       if (only_old || only_new)
         spdlog::info("{} jobs only in {}, {} only in {}: not compared", only_old, a.against, only_new, a.db);
+      if (stored.empty())
+        throw InputError(fmt::format("{} and {}: no finished jobs in common{}, nothing compared",
+                                     a.against, a.db, a.study.empty() ? "" : " in study " + a.study));
     } else {
       if (a.db.empty()) throw InputError("give --db FILE (to re-run its jobs), --golden FILE, or --db NEW --against OLD");
       ResultsDb db(a.db, sql::Open::read_only);
+      require_study(db, a.study);
       stored = sample(load_outcomes(db, a.study), a.sample > 0 ? a.sample : 1LL << 62, a.seed);
       if (stored.empty()) throw InputError(fmt::format("{}: no finished jobs{} to re-run", a.db,
                                                        a.study.empty() ? "" : " in study " + a.study));
@@ -110,9 +143,14 @@ void setup_repro(CLI::App& sub, Action& action) {
   sub.add_option("--db", a->db, "Database whose jobs are re-run (or NEW with --against, or where --golden runs)");
   sub.add_option("--study", a->study, "Only the jobs of this study");
   sub.add_option("--sample", a->sample, "Re-run only K jobs, picked reproducibly by --seed")->type_name("K");
-  sub.add_option("--seed", a->seed, "Seed of --sample (default 0)")->type_name("S");
-  sub.add_option("--rtol", a->rtol, "Relative tolerance (default 0: bit-identical)");
-  sub.add_option("--atol", a->atol, "Absolute tolerance (default 0)");
+  const auto tolerance = number_check<double>(
+      "a finite number >= 0", [](double x) { return std::isfinite(x) && x >= 0; });
+  sub.add_option("--seed", a->seed, "Seed of --sample (default 0)")
+      ->type_name("S")
+      ->check(number_check<unsigned long long>("a whole number >= 0", [](auto) { return true; }));
+  sub.add_option("--rtol", a->rtol, "Relative tolerance (default 0: bit-identical)")
+      ->check(tolerance);
+  sub.add_option("--atol", a->atol, "Absolute tolerance (default 0)")->check(tolerance);
   sub.add_option("--tolerances", a->tolerances, "YAML file of per-metric tolerances: METRIC: {rtol: X, atol: Y}");
   sub.add_option("--against", a->against, "Compare --db with this database by job id; run nothing")->type_name("OLD");
   sub.add_option("--golden", a->golden, "Run the study named in this golden file and compare with it");

@@ -6,8 +6,14 @@
 
 namespace cyclo {
 
-// Writes `text` to `path` ("" or "-" = standard output), via a temporary file and a
-// rename so that an interrupted write never leaves half a file; InputError on failure.
+// Writes `text` to `path` ("" or "-" = standard output), via a temporary file of a unique
+// name beside it and a rename, so that an interrupted write never leaves half a file and
+// a failed one leaves nothing; InputError on failure (a directory, a full disk, a closed
+// standard output).
 void write_output(const std::string& path, std::string_view text);
+
+// InputError when the output `path` would overwrite the database `db` (the same file, or
+// its -wal or -shm): a results file must never replace the results.
+void refuse_output_over_database(const std::string& path, const std::string& db);
 
 }  // namespace cyclo

@@ -4,12 +4,15 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <set>
 #include <sstream>
 
 #include "db/sqlite.h"
+#include "engine/simulate.h"
 #include "runner/case_file.h"
 #include "runner/errors.h"
 #include "runner/job.h"
@@ -32,21 +35,38 @@ Tolerances load_tolerances(const std::string& path, Tolerance all) {
   Tolerances t{all, {}};
   if (path.empty()) return t;
   const std::string text = read_file(path);
+  auto at = [&](const YAML::Node& node) {
+    return fmt::format("{}:{}:{}", path, node.Mark().line + 1, node.Mark().column + 1);
+  };
   try {
     const YAML::Node root = YAML::Load(text);
     if (!root.IsMap()) throw InputError(path + ": expected a map METRIC: {rtol: X, atol: Y}");
+    const auto names = metric_names();
     for (const auto& item : root) {
+      const std::string name = item.first.Scalar();
+      if (std::find(names.begin(), names.end(), name) == names.end())
+        throw InputError(fmt::format("{}: '{}': not a metric; expected one of {}", at(item.first),
+                                     name, fmt::join(names, ", ")));
+      if (is_exact_metric(name))
+        throw InputError(fmt::format("{}: {}: a count or flag, always compared exactly: remove it",
+                                     at(item.first), name));
+      if (!item.second.IsMap())
+        throw InputError(fmt::format("{}: {}: expected a map {{rtol: X, atol: Y}}", at(item.second), name));
       Tolerance tol;
-      const auto m = item.second.Mark();
       for (const auto& field : item.second) {
-        const std::string k = field.first.as<std::string>();
-        const double v = field.second.as<double>();
-        if ((k != "rtol" && k != "atol") || !(v >= 0) || !std::isfinite(v))
-          throw InputError(fmt::format("{}:{}:{}: {}: expected rtol and atol >= 0", path,
-                                       m.line + 1, m.column + 1, item.first.as<std::string>()));
-        (k == "rtol" ? tol.rtol : tol.atol) = v;
+        const std::string k = field.first.Scalar();
+        if (k != "rtol" && k != "atol")
+          throw InputError(fmt::format("{}: {}.{}: unknown key, expected rtol or atol", at(field.first), name, k));
+        const std::string& v = field.second.Scalar();
+        double x = 0;
+        const auto r = std::from_chars(v.data(), v.data() + v.size(), x);
+        if (!field.second.IsScalar() || r.ec != std::errc() || r.ptr != v.data() + v.size() ||
+            !std::isfinite(x) || x < 0)
+          throw InputError(fmt::format("{}: {}.{}: expected a finite number >= 0, got '{}'",
+                                       at(field.second), name, k, v));
+        (k == "rtol" ? tol.rtol : tol.atol) = x;
       }
-      t.metric[item.first.as<std::string>()] = tol;
+      t.metric[name] = tol;
     }
   } catch (const YAML::Exception& e) {
     throw InputError(fmt::format("{}:{}:{}: {}", path, e.mark.line + 1, e.mark.column + 1, e.msg));
@@ -104,8 +124,18 @@ Outcomes load_outcomes(ResultsDb& db, const std::string& study) {
       "WHERE j.status IN ('done', 'diverged') AND (?1 = '' OR j.id IN "
       "(SELECT job FROM study_jobs WHERE study = ?1)) GROUP BY j.id");
   jobs.bind(1, study);
-  while (jobs.step())
-    out[jobs.text(0)] = {jobs.integer(4), jobs.text(1), jobs.text(2), jobs.text(3), {}};
+  while (jobs.step()) {
+    const std::string id = jobs.text(0);
+    const bool hash = id.size() == 64 && std::all_of(id.begin(), id.end(), [](char ch) {
+                        return (ch >= '0' && ch <= '9') || (ch >= 'a' && ch <= 'f');
+                      });
+    if (!hash)
+      throw sql::Error(fmt::format(
+          "{}: job id '{}' is not a job hash (64 hex digits): the database was changed by "
+          "hand or is damaged",
+          c.path(), id));
+    out[id] = {jobs.integer(4), jobs.text(1), jobs.text(2), jobs.text(3), {}};
+  }
   auto metrics = c.prepare("SELECT job, name, value FROM metrics");
   while (metrics.step()) {
     auto it = out.find(metrics.text(0));
@@ -118,8 +148,11 @@ Outcomes sample(const Outcomes& all, long long k, unsigned long long seed) {
   if (k >= static_cast<long long>(all.size())) return all;
   // Rank the ids by a seeded hash of their bits: the same seed picks the same jobs.
   std::vector<std::pair<uint64_t, std::string>> ranked;
-  for (const auto& [id, unused] : all)
-    ranked.emplace_back(splitmix64(seed ^ splitmix64(std::stoull(id.substr(0, 15), nullptr, 16))), id);
+  for (const auto& [id, unused] : all) {
+    uint64_t bits = 0;  // of its first 15 hex digits (load_outcomes admits hashes only)
+    std::from_chars(id.data(), id.data() + std::min<size_t>(id.size(), 15), bits, 16);
+    ranked.emplace_back(splitmix64(seed ^ splitmix64(bits)), id);
+  }
   std::sort(ranked.begin(), ranked.end());
   Outcomes out;
   for (long long i = 0; i < k; ++i) out[ranked[static_cast<size_t>(i)].second] = all.at(ranked[static_cast<size_t>(i)].second);
@@ -190,18 +223,23 @@ Outcomes parse_golden(const std::string& text, const std::string& path, std::str
     for (std::string cell; std::getline(ss, cell, ',');) f.push_back(cell);
     if (f.size() != 4 || f[0].size() != 64)
       throw InputError(fmt::format("{}:{}: expected job,index,quantity,value", path, line_no));
+    long long index = -1;
+    const auto r = std::from_chars(f[1].data(), f[1].data() + f[1].size(), index);
+    if (r.ec != std::errc() || r.ptr != f[1].data() + f[1].size() || index < 0)
+      throw InputError(fmt::format("{}:{}: index: expected a non-negative integer, got '{}'", path,
+                                   line_no, f[1]));
     JobOutcome& j = out[f[0]];
-    j.index = std::stoll(f[1]);
+    j.index = index;
     if (f[2] == "status") {
       j.status = f[3];
     } else if (f[2] == "series_sha256") {
       j.series_sha256 = f[3];
     } else {
-      try {
-        j.metrics[f[2]] = f[3] == "NULL" ? std::nullopt : std::optional<double>(std::stod(f[3]));
-      } catch (const std::exception&) {
-        throw InputError(fmt::format("{}:{}: {}: expected a number or NULL, got {}", path, line_no, f[2], f[3]));
-      }
+      double x = 0;
+      const auto v = std::from_chars(f[3].data(), f[3].data() + f[3].size(), x);
+      if (f[3] != "NULL" && (v.ec != std::errc() || v.ptr != f[3].data() + f[3].size()))
+        throw InputError(fmt::format("{}:{}: {}: expected a number or NULL, got '{}'", path, line_no, f[2], f[3]));
+      j.metrics[f[2]] = f[3] == "NULL" ? std::nullopt : std::optional<double>(x);
     }
   }
   if (study_file->empty()) throw InputError(path + ": no '# study: FILE' line");

@@ -14,6 +14,7 @@
 #include "db/sqlite.h"
 #include "engine/sha256.h"
 #include "engine/simulate.h"
+#include "tests/command.h"
 #include "tests/temp_dir.h"
 
 namespace cyclo {
@@ -393,6 +394,81 @@ TEST(ResultsDb, SurvivesSigkillDuringWrites) {
                                     kMetrics.size())),
               0);
   }
+}
+
+// Two processes creating one new database at once (as two `cyclo run` may): each must
+// find it new or whole, never half made. Both wait on one pipe, then open it together.
+TEST(ResultsDb, TwoProcessesCreateOneDatabaseAtOnce) {
+  TempDir dir;
+  const auto jobs = make_jobs(3);
+  for (int round = 0; round < 12; ++round) {
+    const std::string path = dir.file(fmt::format("r{}.db", round));
+    const std::string errors = dir.file(fmt::format("errors{}.txt", round));
+    int start[2];
+    ASSERT_EQ(pipe(start), 0);
+    pid_t children[2];
+    for (pid_t& child : children) {
+      child = fork();
+      ASSERT_GE(child, 0);
+      if (child == 0) {
+        close(start[1]);
+        char go;
+        if (read(start[0], &go, 1) != 0) _exit(3);  // the parent closes it: both start
+        try {
+          ResultsDb(path, true).put_study(make_study("s"), jobs, false);
+          _exit(0);
+        } catch (const std::exception& e) {
+          std::ofstream(errors, std::ios::app) << e.what() << "\n";
+          _exit(1);
+        }
+      }
+    }
+    close(start[0]);
+    close(start[1]);
+    for (pid_t child : children) {
+      int status = 0;
+      waitpid(child, &status, 0);
+      EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0)
+          << "round " << round << ": " << file_bytes(errors);
+    }
+    ResultsDb db(path, sql::Open::read_only);
+    EXPECT_EQ(scalar(db.connection(), "SELECT count(*) FROM study_jobs"), 3);
+  }
+}
+
+TEST(ResultsDb, ADirectoryOrAnEmptyFileIsNamedForWhatItIs) {
+  TempDir dir;
+  const std::string empty = dir.file("empty.db");
+  std::ofstream{empty};
+  for (sql::Open mode : {sql::Open::read_only, sql::Open::read_write}) {
+    try {
+      ResultsDb db(empty, mode);
+      FAIL() << "read an empty file";
+    } catch (const sql::Error& e) {
+      EXPECT_NE(std::string(e.what()).find(empty + ": an empty database, it holds no results"),
+                std::string::npos)
+          << e.what();
+    }
+  }
+  EXPECT_EQ(file_bytes(empty), "");
+  { ResultsDb db(empty, sql::Open::create); }  // a new database to a writer
+  EXPECT_EQ(ResultsDb(empty, sql::Open::read_only).study_names().size(), 0u);
+
+  const std::string sub = dir.file("results");
+  fs::create_directory(sub);
+  for (const std::string command : {"status", "export --study s"}) {
+    const test::Output o = test::run_cyclo(command + " --db " + sub);
+    EXPECT_EQ(o.code, 2) << o.out;
+    EXPECT_NE(o.out.find(sub), std::string::npos) << o.out;
+  }
+  const test::Output o = test::run_cyclo("status --db " + sub);
+  EXPECT_NE(o.out.find(sub + " is a directory, expected a results database file"),
+            std::string::npos)
+      << o.out;
+  std::ofstream{dir.file("new.db")};
+  const test::Output status = test::run_cyclo("status --db " + dir.file("new.db"));
+  EXPECT_EQ(status.code, 2) << status.out;
+  EXPECT_NE(status.out.find("it holds no results yet"), std::string::npos) << status.out;
 }
 
 }  // namespace

@@ -8,6 +8,7 @@
 #include <charconv>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <sstream>
 
 #include "db/export.h"
@@ -16,6 +17,7 @@
 #include "engine/sha256.h"
 #include "runner/commands.h"
 #include "runner/errors.h"
+#include "tests/command.h"
 #include "tests/temp_dir.h"
 
 namespace cyclo {
@@ -185,6 +187,79 @@ TEST(Export, AHostileStudyNameIsOnlyAName) {
   EXPECT_EQ(export_study(db, name, TableFormat::csv), "idx,job,status,steps\n0,id0,pending,\n");
   EXPECT_EQ(jobs_with_prefix(db, "%").size(), 0u);  // a prefix, not a LIKE pattern
   EXPECT_EQ(jobs_with_prefix(db, "id").size(), 1u);
+}
+
+TEST(Export, ADamagedTimeseriesIsExit2SayingSo) {
+  TempDir dir;
+  const std::string db = make_database(dir);
+  for (const char* damage : {"columns_json = '[]'", "data = substr(data, 1, 12)"}) {
+    {
+      sql::Connection c(db, sql::Open::read_write);
+      c.exec(std::string("UPDATE timeseries SET ") + damage);
+    }
+    const test::Output o = test::run_cyclo("export --db " + db + " --timeseries ab0");
+    EXPECT_EQ(o.code, 2) << damage << ": " << o.out;
+    EXPECT_NE(o.out.find("the stored time series of job " + job_id(0) + " is damaged"),
+              std::string::npos)
+        << o.out;
+  }
+}
+
+TEST(Export, AnOutputThatIsTheDatabaseIsRefused) {
+  TempDir dir;
+  const std::string db = make_database(dir);
+  const std::string before = file_bytes(db);
+  const std::string link = dir.file("link.db");
+  fs::create_hard_link(db, link);
+  for (const std::string& out : {db, link, db + "-wal", dir.file("./r.db-shm")}) {
+    EXPECT_NE(error_of({"--db", db, "--study", "h-sens", "-o", out})
+                  .find("the database being read: name another output file"),
+              std::string::npos)
+        << out;
+  }
+  const test::Output o = test::run_cyclo("export --db " + link + " --study h-sens -o " + db);
+  EXPECT_EQ(o.code, 2) << o.out;
+  EXPECT_EQ(file_bytes(db), before);
+  ResultsDb r(db, sql::Open::read_only);
+  EXPECT_EQ(r.study_names(), std::vector<std::string>{"h-sens"});
+}
+
+std::set<std::string> files_in(const std::string& dir) {
+  std::set<std::string> names;
+  for (const auto& f : fs::directory_iterator(dir)) names.insert(f.path().filename().string());
+  return names;
+}
+
+TEST(Export, AFailedWriteIsAnErrorAndLeavesNoTemporaryFile) {
+  TempDir dir;
+  const std::string db = make_database(dir);
+  const std::string cyclo = std::string(CYCLO_EXE) + " export --db " + db + " --study h-sens";
+  test::Output o = test::run_shell(cyclo + " > /dev/full", dir.file("stderr.txt"));
+  EXPECT_EQ(o.code, 2) << o.err;
+  EXPECT_NE(o.err.find("standard output: cannot write: No space left on device"), std::string::npos)
+      << o.err;
+
+  const std::string sub = dir.file("sub");
+  fs::create_directory(sub);
+  std::ofstream(dir.file("out.csv.tmp")) << "the user's own file\n";
+  const auto before = files_in(dir.file(""));
+  for (const std::string& out : {sub, sub + "/", dir.file("missing/"), dir.file("missing/x.csv")}) {
+    o = test::run_cyclo("export --db " + db + " --study h-sens -o " + out);
+    EXPECT_EQ(o.code, 2) << o.out;
+    EXPECT_NE(o.out.find(out + ": "), std::string::npos) << o.out;
+  }
+  EXPECT_NE(error_of({"--db", db, "--study", "h-sens", "-o", sub}).find("a directory, expected"),
+            std::string::npos);
+  EXPECT_EQ(files_in(dir.file("")), before);
+  EXPECT_TRUE(fs::is_empty(sub));
+
+  // A write that works leaves the result alone, and the user's out.csv.tmp as it was.
+  EXPECT_EQ(cyclo_export({"--db", db, "--study", "h-sens", "-o", dir.file("out.csv")}), kExitOk);
+  auto after = files_in(dir.file(""));
+  after.erase("out.csv");
+  EXPECT_EQ(after, before);
+  EXPECT_EQ(file_bytes(dir.file("out.csv.tmp")), "the user's own file\n");
+  EXPECT_TRUE(file_bytes(dir.file("out.csv")).starts_with("idx,job,status,"));
 }
 
 }  // namespace

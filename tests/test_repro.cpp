@@ -6,6 +6,7 @@
 #include <array>
 #include <filesystem>
 #include <fstream>
+#include <set>
 
 #include "db/sqlite.h"
 #include "tests/command.h"
@@ -17,6 +18,7 @@ namespace {
 
 using test::Output;
 using test::run_cyclo;
+using test::run_shell;
 
 // One stored study of four short jobs, shared by the tests (each test copies it).
 class Repro : public ::testing::Test {
@@ -120,4 +122,115 @@ TEST_F(Repro, BadInputIsExit2) {
   EXPECT_EQ(run_cyclo("repro --db /nonexistent.db").code, 2);
   EXPECT_EQ(run_cyclo("repro --db " + db_ + " --study nope").code, 2);
   EXPECT_EQ(run_cyclo("repro --golden /nonexistent.csv").code, 2);
+}
+
+TEST_F(Repro, AGoldenFileWithABadIndexIsExit2NamingTheLine) {
+  const std::string golden = db_ + ".golden.csv";
+  for (const std::string index : {"abc", "99999999999999999999", "-1"}) {
+    std::ofstream(golden) << "# study: ok.yaml\njob,index,quantity,value\n"
+                          << std::string(64, 'a') << "," << index << ",status,done\n";
+    const Output o = run_cyclo("repro --golden " + golden);
+    EXPECT_EQ(o.code, 2) << o.out;
+    EXPECT_NE(o.out.find(golden + ":3: index: expected a non-negative integer, got '" + index + "'"),
+              std::string::npos)
+        << o.out;
+  }
+}
+
+TEST_F(Repro, AJobIdThatIsNotAHashIsADamagedDatabase) {
+  exec("UPDATE jobs SET id = 'not-hex' WHERE id = '" + first_job() + "'");
+  for (const std::string& args : {std::string(" --sample 1"), std::string(), " --against " + db_}) {
+    const Output o = run_cyclo("repro --db " + db_ + args);
+    EXPECT_EQ(o.code, 2) << args << ": " << o.out;
+    EXPECT_NE(o.out.find("job id 'not-hex' is not a job hash (64 hex digits)"), std::string::npos)
+        << o.out;
+  }
+}
+
+TEST_F(Repro, AnUnknownStudyOrNoJobInCommonIsRefused) {
+  Output o = run_cyclo("repro --db " + db_ + " --against " + db_ + " --study typo");
+  EXPECT_EQ(o.code, 2) << o.out;
+  EXPECT_NE(o.out.find("no study 'typo' (studies: s)"), std::string::npos) << o.out;
+  const std::string other = db_ + ".other.db";
+  fs::copy_file(db_, other, fs::copy_options::overwrite_existing);
+  {
+    sql::Connection c(other, sql::Open::read_write);
+    c.exec("UPDATE jobs SET status = 'pending'");
+  }
+  o = run_cyclo("repro --db " + db_ + " --against " + other);
+  EXPECT_EQ(o.code, 2) << o.out;
+  EXPECT_NE(o.out.find("no finished jobs in common, nothing compared"), std::string::npos) << o.out;
+}
+
+TEST_F(Repro, ToleranceInputsAreRefusedSayingWhereAndWhat) {
+  const std::string tol = db_ + ".tol.yaml";
+  const std::pair<std::string, std::string> files[] = {
+      {"torque_out_mean: 5\n", ":1:18: torque_out_mean: expected a map {rtol: X, atol: Y}"},
+      {"torque_mean: {rtol: 1}\n", ":1:1: 'torque_mean': not a metric; expected one of converged,"},
+      {"torque_out_std: {rtol: 1e-3}\ntorque_out_mean: {rtol: abc}\n",
+       ":2:25: torque_out_mean.rtol: expected a finite number >= 0, got 'abc'"},
+      {"torque_out_mean: {rtol: .nan}\n", ":1:25: torque_out_mean.rtol: expected a finite number >= 0"},
+      {"torque_out_mean: {rtl: 1}\n", ":1:19: torque_out_mean.rtl: unknown key, expected rtol or atol"},
+      {"steps: {atol: 1}\n", ":1:1: steps: a count or flag, always compared exactly"},
+  };
+  for (const auto& [text, message] : files) {
+    std::ofstream(tol) << text;
+    const Output o = run_cyclo("repro --db " + db_ + " --against " + db_ + " --tolerances " + tol);
+    EXPECT_EQ(o.code, 2) << text << o.out;
+    EXPECT_NE(o.out.find(tol + message), std::string::npos) << o.out;
+  }
+  const std::pair<std::string, std::string> options[] = {
+      {"--rtol nan", "--rtol: expected a finite number >= 0, got 'nan'"},
+      {"--rtol -1", "--rtol: expected a finite number >= 0, got '-1'"},
+      {"--atol inf", "--atol: expected a finite number >= 0, got 'inf'"},
+      {"--seed -1 --sample 1", "--seed: expected a whole number >= 0, got '-1'"},
+  };
+  for (const auto& [option, message] : options) {
+    const Output o = run_cyclo("repro --db " + db_ + " --against " + db_ + " " + option);
+    EXPECT_EQ(o.code, 2) << option << ": " << o.out;
+    EXPECT_NE(o.out.find(message), std::string::npos) << o.out;
+  }
+  EXPECT_EQ(run_cyclo("repro --db " + db_ + " --against " + db_ + " --rtol 1e-9 --atol 0").code, 0);
+}
+
+// As another user (root may write anywhere): a database in a directory that user cannot
+// write to is read by every command; one whose -wal holds commits cannot be, and says why.
+TEST_F(Repro, ADatabaseInAReadOnlyDirectoryIsRead) {
+  if (geteuid() != 0 || run_shell("runuser -u nobody -- true").code != 0)
+    GTEST_SKIP() << "needs root and runuser to act as the user nobody";
+  const fs::path ro = dir_ / "rodir", out = dir_ / "out";
+  fs::create_directories(ro);
+  fs::create_directories(out);
+  fs::permissions(out, fs::perms::all);
+  fs::copy_file(db_, ro / "r1.db");
+  {  // a copy taken while a writer is open: its last commit is still in the -wal only
+    sql::Connection c(db_, sql::Open::read_write);
+    c.exec("PRAGMA wal_autocheckpoint = 0; UPDATE jobs SET host = 'later'");
+    fs::copy_file(db_, ro / "w.db");
+    fs::copy_file(db_ + "-wal", ro / "w.db-wal");
+  }
+  fs::permissions(ro, fs::perms::owner_read | fs::perms::owner_exec | fs::perms::group_read |
+                          fs::perms::group_exec | fs::perms::others_read | fs::perms::others_exec);
+  const std::string nobody = "runuser -u nobody -- " + std::string(CYCLO_EXE) + " ";
+  const std::string r1 = (ro / "r1.db").string();
+  Output o = run_shell(nobody + "status --db " + r1);
+  EXPECT_EQ(o.code, 0) << o.out;
+  EXPECT_NE(o.out.find("4 done"), std::string::npos) << o.out;
+  o = run_shell(nobody + "export --db " + r1 + " --study s");
+  EXPECT_EQ(o.code, 0) << o.out;
+  EXPECT_TRUE(o.out.starts_with("idx,job,status,contact_damping,")) << o.out;
+  o = run_shell(nobody + "repro --db " + r1 + " --against " + r1);
+  EXPECT_EQ(o.code, 0) << o.out;
+  EXPECT_NE(o.out.find("repro: OK — 4 jobs bit-identical"), std::string::npos) << o.out;
+  o = run_shell(nobody + "merge " + (out / "m.db").string() + " " + r1);
+  EXPECT_EQ(o.code, 0) << o.out;
+  std::set<std::string> files;
+  for (const auto& f : fs::directory_iterator(ro)) files.insert(f.path().filename().string());
+  EXPECT_EQ(files, (std::set<std::string>{"r1.db", "w.db", "w.db-wal"}));
+  o = run_shell(nobody + "status --db " + (ro / "w.db").string());
+  EXPECT_EQ(o.code, 2) << o.out;
+  EXPECT_NE(o.out.find("cannot create " + (ro / "w.db").string() + "-shm: the directory is read-only"),
+            std::string::npos)
+      << o.out;
+  fs::permissions(ro, fs::perms::owner_all, fs::perm_options::add);
 }
