@@ -16,6 +16,9 @@ MESH_AMPLITUDE = 1.5  # [N m] of the output torque ripple at z_k f_in
 STEPS = [1e-4, 1e-3, 1e-2, 1e-1, 1.0]  # profile.fd_step values
 DAMPINGS = [200, 300]  # contact.damping values
 METRICS = ["converged", "convergence_time", "torque_out_p2p", "torque_out_mean"]
+POINTS = 1000  # profile.points of the synthetic runs' case: point passing at N f_in / 15
+R_MAXES = [0.1, 1, None]  # stiffness.r_max of study bounds; None = unset (SQL NULL)
+K_MAXES = [None, 50_000_000_000]  # stiffness.k_max of study bounds (an integer, as in cyclo's)
 
 
 def _source(path):
@@ -83,12 +86,19 @@ def p2p(h, c):
 
 
 def case_of(h, c):
-    return {"gearbox": {"sleeves": 16}, "profile": {"fd_step": h}, "contact": {"damping": c},
-            "drive": {"speed_rpm": 500}, "metrics": {"window": [0.25, 0.5]}}
+    return {"gearbox": {"sleeves": 16}, "profile": {"fd_step": h, "points": POINTS},
+            "contact": {"damping": c}, "drive": {"speed_rpm": 500},
+            "metrics": {"window": [0.25, 0.5]}}
+
+
+def bounds_p2p(r_max, k_max, c):
+    """torque_out_p2p of study bounds: different for every combination."""
+    return (3 if r_max is None else r_max) * (1 if k_max is None else 0.5) + c / 1000
 
 
 def series(seed, rows=5001, t_end=0.5):
-    """Columns and rows of a run: torque_out = 22 + ripple at the mesh frequency + noise."""
+    """Columns and rows of a run: torque_out = 22 + ripple at the mesh frequency + noise
+    (no ripple at the point-passing frequency: its marker must not need one)."""
     rng = np.random.default_rng(seed)
     t = np.linspace(0, t_end, rows)
     ramp = np.minimum(t / 0.2, 1)
@@ -107,8 +117,9 @@ def series(seed, rows=5001, t_end=0.5):
 
 def study_db(path):
     """Study h_sensitivity (fd_step x damping, one diverged and one failed job, two with a
-    time series), study laws (a text parameter), study idle (pending jobs only). Returns
-    {(h, C): job id} of h_sensitivity."""
+    time series), study laws (a text parameter), study idle (pending jobs only), study bounds
+    (r_max x k_max x damping, some values unset: SQL NULL). Returns {(h, C): job id} of
+    h_sensitivity."""
     con = empty_db(path)
     jobs, ids = [], {}
     for h in STEPS:
@@ -136,6 +147,11 @@ def study_db(path):
     add_study(con, "laws", ["contact.law", "profile.points"], laws)
     idle = [(job_id(f"idle{i}"), {"load.torque": 10 * i}, "pending", {}, {}) for i in (1, 2)]
     add_study(con, "idle", ["load.torque"], idle)
+    bounds = [(job_id(f"bounds{r},{k},{c}"),  # None is stored as SQL NULL, as cyclo does
+               {"stiffness.r_max": r, "stiffness.k_max": k, "contact.damping": c}, "done",
+               {"torque_out_p2p": bounds_p2p(r, k, c)}, {})
+              for r in R_MAXES for k in K_MAXES for c in DAMPINGS]
+    add_study(con, "bounds", ["stiffness.r_max", "stiffness.k_max", "contact.damping"], bounds)
     con.commit()
     con.close()
     return ids
@@ -168,9 +184,9 @@ def profile_points(n, e=0.0028, z_k=16, m=0.7, q=0.006):
     return t, x, y, r_exact
 
 
-def profile_csv(path, n=600):
+def profile_csv(path, n=600, r_max=1.0):
     t, x, y, r_exact = profile_points(n)
-    r = np.clip(r_exact, -1, 1)
+    r = np.clip(r_exact, -r_max, r_max)
     s = np.concatenate([[0], np.cumsum(np.hypot(np.diff(x), np.diff(y)))])
     rows = np.column_stack([np.arange(n), t, x, y, s, r, r_exact])
     np.savetxt(path, rows, delimiter=",", fmt="%.12g", header="i,t,x,y,s,R,R_exact",

@@ -1,11 +1,14 @@
 #!/usr/bin/python3
 """Tests of tools/plot: every plot kind through the command line on synthetic inputs
-(tests/plot_fixtures.py), checking the PNG's header and size; every user error gives exit
-code 2 and one line; a few of the computations directly. With a built cyclo
+(tests/plot_fixtures.py), checking the PNG's header and size; the options' effects on the
+drawn data (in process, the figure kept) and on the PNG's pixels; every user error gives
+exit code 2 and one line; a few of the computations directly. With a built cyclo
 ($CYCLO_EXE, else build/release/runner/cyclo) also a real database of a tiny study.
 
 Run from the repository root: /usr/bin/python3 tests/test_plot.py [NAME_SUBSTRING]
 Prints 'N passed, N failed' at the end; exit 0 when none failed."""
+import contextlib
+import io
 import os
 import shutil
 import sqlite3
@@ -29,6 +32,8 @@ TMP = tempfile.mkdtemp(prefix="cyclo-plot-test-")
 DB = os.path.join(TMP, "results.db")
 SIM = os.path.join(TMP, "sim")
 PROFILE = os.path.join(TMP, "profile.csv")
+PROFILE_BOUNDED = os.path.join(TMP, "profile_bounded.csv")  # R cut off at 0.02 m
+PROFILE_NO_S = os.path.join(TMP, "profile_no_s.csv")
 IDS = {}
 
 
@@ -47,6 +52,10 @@ def setup():
         f.write("not a database at all\n" * 20)
     fx.simulate_dir(SIM)
     fx.profile_csv(PROFILE)
+    fx.profile_csv(PROFILE_BOUNDED, r_max=0.02)
+    with open(PROFILE) as f, open(PROFILE_NO_S, "w") as g:
+        for line in f:
+            g.write(",".join(v for i, v in enumerate(line.split(",")) if i != 4))
 
 
 def plot(*args):
@@ -188,11 +197,51 @@ ERRORS = [  # (name, args, a part of the message)
     ("window_only_alone", ["timeseries", "--dir", SIM, "--channels", "t", "--window-only"],
      "needs --window"),
     ("job_without_db", ["spectrum", "--job", "abc"], "--job needs --db"),
+    ("labels_count_runs", ["timeseries", *DB_ARGS, "--job", "JOB1", "JOB2", "--channels",
+                           "torque_out", "--labels", "a,b,c"],
+     "--labels a,b,c: 3 names given, 2 expected (one per run)"),
+    ("labels_count_lines", SWEEP + ["--x", "profile.fd_step", "--y", "torque_out_p2p", "--by",
+                                    "contact.damping", "--labels", "one"],
+     "--labels one: 1 names given, 2 expected (one per line)"),
+    ("labels_count_two_by", ["sweep", *DB_ARGS, "--study", "bounds", "--x", "stiffness.r_max",
+                             "--y", "torque_out_p2p", "--by", "stiffness.k_max,contact.damping",
+                             "--labels", "a,b"], "2 names given, 4 expected"),
+    ("labels_empty", SWEEP + ["--x", "profile.fd_step", "--y", "torque_out_p2p", "--by",
+                              "contact.damping", "--labels", "a,"], "an empty name"),
+    ("ylim_order", ["timeseries", "--dir", SIM, "--channels", "torque_out", "--ylim", "3,1"],
+     "--ylim 3,1: expected LO,HI with LO < HI"),
+    ("ylim_text", SWEEP + ["--x", "profile.fd_step", "--y", "torque_out_p2p", "--ylim", "a,b"],
+     "--ylim a,b: expected LO,HI (two numbers"),
+    ("ylim_one_number", ["spectrum", "--dir", SIM, "--ylim", "1"], "--ylim 1: expected LO,HI"),
+    ("ylim_log", ["spectrum", "--dir", SIM, "--logy", "--ylim", "-1,2"],
+     "--ylim -1,2: the axis is logarithmic, expected LO > 0"),
+    ("ylim_two_units", ["timeseries", "--dir", SIM, "--channels", "torque_out,omega_in",
+                        "--ylim", "0,1"], "2 units (one panel each)"),
+    ("xlim_text_x", ["sweep", *DB_ARGS, "--study", "laws", "--x", "contact.law", "--y",
+                     "torque_out_mean", "--xlim", "0,1"], "--xlim 0,1: contact.law is not numeric"),
+    ("xlim_nan", ["spectrum", "--dir", SIM, "--xlim", "0,nan"], "both finite"),
+    ("xlim_and_fmax", ["spectrum", "--dir", SIM, "--xlim", "0,100", "--fmax", "200"],
+     "expected one of them"),
+    ("xlim_empty_range", ["spectrum", "--dir", SIM, "--xlim", "100,100.5"],
+     "fewer than 2 frequencies"),
+    ("by_three_keys", ["sweep", *DB_ARGS, "--study", "bounds", "--x", "stiffness.r_max", "--y",
+                       "torque_out_p2p", "--by", "a,b,c"], "expected one or two swept keys"),
+    ("by_same_twice", ["sweep", *DB_ARGS, "--study", "bounds", "--x", "stiffness.r_max", "--y",
+                       "torque_out_p2p", "--by", "contact.damping,contact_damping"],
+     "two different keys"),
+    ("by_unknown_second", ["sweep", *DB_ARGS, "--study", "bounds", "--x", "stiffness.r_max",
+                           "--y", "torque_out_p2p", "--by", "contact.damping,nope"],
+     "--by nope: not a swept parameter"),
+    ("radius_without_s", ["profile", "--csv", PROFILE_NO_S, "--radius"],
+     "--radius needs the arc length column s"),
+    ("radius_bad_r_max", ["profile", "--csv", PROFILE, "--radius", "--r-max", "0"],
+     "--r-max 0: expected a positive radius"),
 ]
 
 
 def _error_args(args):
-    named = {"JOB1": job(1e-2, 200)[:12], "AMBIGUOUS": _ambiguous_prefix(),
+    named = {"JOB1": job(1e-2, 200)[:12], "JOB2": job(1e-2, 300)[:12],
+             "AMBIGUOUS": _ambiguous_prefix(),
              "NOSERIES": job(1e-3, 200)[:12]}
     return [named.get(a, a) for a in args]
 
@@ -216,6 +265,234 @@ def _error_test(name, args, expect):
         check_error(args, expect)
     run.__name__ = f"test_error_{name}"
     return run
+
+
+# --- options: the data drawn (in process, the figure kept) and the PNG's pixels ----------
+
+def drawn(*args):
+    """Runs tools/plot in this process and returns the figure it saved (the PNG is written
+    too: args end with -o FILE)."""
+    from plot_lib import cli, draw
+    figs, save = [], draw.save
+
+    def keep(fig, a):
+        figs.append(fig)
+        save(fig, a)
+    draw.save, err = keep, io.StringIO()
+    try:
+        with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(err):
+            code = cli.main([str(a) for a in args])
+    finally:
+        draw.save = save
+    assert code == 0 and figs, f"exit {code}: {err.getvalue().strip()}"
+    return figs[0]
+
+
+def pixels(path):
+    """The PNG as an integer RGB array (rows from the top)."""
+    import matplotlib.image
+    return (matplotlib.image.imread(path)[..., :3] * 255).round().astype(int)
+
+
+def near(img, color, tol=12):
+    """Mask of the pixels within tol (per channel, 0-255) of a matplotlib colour."""
+    from matplotlib.colors import to_rgb
+    return (np.abs(img - np.array(to_rgb(color)) * 255) <= tol).all(axis=-1)
+
+
+def pixel_of(fig, ax, x, y):
+    """(column, row) of the data point (x, y) in the saved PNG."""
+    px, py = ax.transData.transform((x, y))
+    return px, fig.bbox.height - py
+
+
+def inside(fig, ax, mask):
+    """The part of a pixel mask within the axes' box (legends outside it excluded)."""
+    box = ax.get_window_extent()
+    top, bottom = int(fig.bbox.height - box.y1) + 2, int(fig.bbox.height - box.y0) - 2
+    left, right = int(box.x0) + 2, int(box.x1) - 2
+    part = np.zeros_like(mask)
+    part[top:bottom, left:right] = mask[top:bottom, left:right]
+    return part
+
+
+def radius_axes(fig):
+    return next(ax for ax in fig.axes if ax.get_xlabel() == "Arc length s [mm]")
+
+
+def legend_texts(ax):
+    return [t.get_text() for t in ax.get_legend().get_texts()]
+
+
+def test_labels_timeseries():
+    """--labels names the runs: the legend shows them (one run too), not the swept values."""
+    jobs = [job(1e-2, 200)[:10], job(1e-2, 300)[:10]]
+    fig = drawn("timeseries", *DB_ARGS, "--job", *jobs, "--channels", "torque_out",
+                "--labels", "uniform, parametric", "-o", out("labels_ts.png"))
+    assert legend_texts(fig.axes[0]) == ["uniform", "parametric"], legend_texts(fig.axes[0])
+    auto = drawn("timeseries", *DB_ARGS, "--job", *jobs, "--channels", "torque_out",
+                 "-o", out("labels_ts_auto.png"))
+    assert legend_texts(auto.axes[0]) == ["C = 200 N s/m", "C = 300 N s/m"]
+    one = drawn("timeseries", "--dir", SIM, "--channels", "torque_out,torque_in", "--labels",
+                "mine", "-o", out("labels_ts_one.png"))
+    assert legend_texts(one.axes[0]) == ["mine: Output torque", "mine: Input torque"]
+
+
+def test_labels_sweep():
+    """--labels names the lines of --by in legend order (sorted by value); the diverged and
+    failed entries stay."""
+    path = out("labels_sweep.png")
+    fig = drawn(*SWEEP, "--x", "profile.fd_step", "--y", "torque_out_p2p", "--by",
+                "contact.damping", "--labels", "soft,hard", "-o", path)
+    ax = fig.axes[0]
+    texts = legend_texts(ax)
+    assert texts[:2] == ["soft", "hard"] and len(texts) == 4, texts
+    assert texts[2].startswith("diverged") and texts[3].startswith("failed"), texts
+    soft = next(ln for ln in ax.get_lines() if ln.get_label() == "soft")
+    assert list(soft.get_xdata()) == fx.STEPS[:-1], soft.get_xdata()  # C = 200, h = 1 failed
+    assert np.allclose(soft.get_ydata(), [fx.p2p(h, 200) for h in fx.STEPS[:-1]])
+    assert ax.get_legend().get_title().get_text() == ""  # the key's name would mislead
+    png_size(path)
+
+
+def test_ylim_timeseries():
+    """--ylim sets the value range: a range above the data leaves no line pixel in the PNG."""
+    counts = {}
+    for name, lim in (("in", "-10,40"), ("above", "30,40")):
+        path = out(f"ylim_{name}.png")
+        fig = drawn("timeseries", "--dir", SIM, "--channels", "torque_out", "--ylim", lim,
+                    "-o", path)
+        ax = fig.axes[0]
+        assert ax.get_ylim() == tuple(float(v) for v in lim.split(",")), ax.get_ylim()
+        counts[name] = inside(fig, ax, near(pixels(path), "C0", tol=40)).sum()
+    assert counts["in"] > 2000 and counts["above"] == 0, counts
+
+
+def test_limits_sweep_spectrum():
+    """--xlim/--ylim on a sweep (numeric x) and a spectrum: the axes get exactly them, the
+    spectrum's curve spans the --xlim range, harmonics outside it are not marked."""
+    fig = drawn(*SWEEP, "--x", "profile.fd_step", "--y", "torque_out_p2p", "--xlim", "1e-3,0.5",
+                "--ylim", "0,5", "-o", out("lim_sweep.png"))
+    assert fig.axes[0].get_xlim() == (1e-3, 0.5) and fig.axes[0].get_ylim() == (0, 5)
+    fig = drawn("spectrum", "--dir", SIM, "--xlim", "200,700", "--ylim", "0,2",
+                "-o", out("lim_spectrum.png"))
+    ax = fig.axes[0]
+    assert ax.get_xlim() == (200, 700) and ax.get_ylim() == (0, 2)
+    f = ax.get_lines()[0].get_xdata()
+    step = f[1] - f[0]
+    assert 200 <= f.min() < 200 + step and 700 - step < f.max() <= 700, (f.min(), f.max())
+    marked = sorted(round(ln.get_xdata()[0], 3) for ln in ax.get_lines()[1:]
+                    if ln.get_color() == "C3")
+    assert marked == [round(k * 16 * fx.F_IN, 3) for k in (2, 3, 4, 5)], marked
+
+
+def test_null_parameter_is_none():
+    """An unset optional key (SQL NULL) is the value 'none': a legend entry of --by, a
+    category of x (after the numbers), a heatmap row; --where KEY=none picks it."""
+    con = sqlite3.connect(DB)
+    assert con.execute("SELECT count(*) FROM v_bounds WHERE stiffness_k_max IS NULL"
+                       ).fetchone() == (6,)
+    con.close()
+    study = ["--db", DB, "--study", "bounds"]
+    fig = drawn("sweep", *study, "--x", "stiffness.k_max", "--by", "stiffness.r_max", "--y",
+                "torque_out_p2p", "--where", "contact.damping=200", "-o", out("none_sweep.png"))
+    ax = fig.axes[0]
+    assert legend_texts(ax) == ["R_max = 0.1 m", "R_max = 1 m", "R_max = none"], \
+        legend_texts(ax)
+    assert [t.get_text() for t in ax.get_xticklabels()] == ["5e+10", "none"]
+    none_line = next(ln for ln in ax.get_lines() if ln.get_label() == "R_max = none")
+    assert list(none_line.get_xdata()) == [0, 1]
+    assert np.allclose(none_line.get_ydata(),
+                       [fx.bounds_p2p(None, k, 200) for k in reversed(fx.K_MAXES)])
+    path = out("none_heatmap.png")
+    fig = drawn("heatmap", *study, "--x", "stiffness.r_max", "--y", "stiffness.k_max", "--z",
+                "torque_out_p2p", "--where", "contact.damping=300", "-o", path)
+    ax = fig.axes[0]
+    assert [t.get_text() for t in ax.get_xticklabels()] == ["0.1", "1", "none"]
+    assert [t.get_text() for t in ax.get_yticklabels()] == ["5e+10", "none"]
+    grid = ax.collections[0].get_array()
+    want = [[fx.bounds_p2p(r, k, 300) for r in fx.R_MAXES] for k in reversed(fx.K_MAXES)]
+    assert not np.ma.is_masked(grid) and np.allclose(grid.reshape(2, 3), want), grid
+    assert not inside(fig, ax, near(pixels(path), "0.85", tol=3)).any()  # no grey "no value"
+    fig = drawn("sweep", *study, "--x", "contact.damping", "--y", "torque_out_p2p", "--where",
+                "stiffness.k_max=none", "--where", "stiffness.r_max=none",
+                "-o", out("none_where.png"))
+    assert np.allclose(fig.axes[0].get_lines()[0].get_ydata(),
+                       [fx.bounds_p2p(None, None, c) for c in fx.DAMPINGS])
+
+
+def test_sweep_by_two_keys():
+    """--by KEY1,KEY2: one line per combination, labelled 'a = .., b = ..', each with its
+    own colour in the PNG."""
+    path = out("by_two.png")
+    fig = drawn("sweep", "--db", DB, "--study", "bounds", "--x", "stiffness.r_max", "--y",
+                "torque_out_p2p", "--by", "stiffness.k_max,contact_damping", "-o", path)
+    ax = fig.axes[0]
+    want = [(k, c) for k in (fx.K_MAXES[1], None) for c in fx.DAMPINGS]
+    labels = [f"K_max = {'none' if k is None else '5e+10 N/m$^{1.5}$'}, C = {c} N s/m"
+              for k, c in want]
+    assert legend_texts(ax) == labels, legend_texts(ax)
+    for line, (k, c) in zip(ax.get_lines(), want):
+        assert np.allclose(line.get_ydata(), [fx.bounds_p2p(r, k, c) for r in fx.R_MAXES])
+    png = pixels(path)
+    for color in ("C0", "C1", "C2", "C3"):
+        assert inside(fig, ax, near(png, color, tol=30)).sum() > 200, color
+
+
+def test_spectrum_point_passing():
+    """The point-passing frequency N f_in / z_s (N from the run's case) is a labelled green
+    line at its place in the PNG, beside the mesh harmonics; above the range it is left out."""
+    f_p = fx.POINTS * fx.F_IN / 15
+    for source in (["--dir", SIM], [*DB_ARGS, "--job", job(1e-2, 300)[:10]]):
+        path = out("point_passing.png")
+        fig = drawn("spectrum", *source, "-o", path)
+        ax = fig.axes[0]
+        texts = legend_texts(ax)
+        assert len(texts) == 2 and texts[0].startswith("mesh frequency"), texts
+        assert texts[1] == "point passing $N f_{in} / z_s$ = 1000 x 8.333 / 15 Hz = " \
+            f"{f_p:.4g} Hz", texts
+        green = inside(fig, ax, near(pixels(path), "C2", tol=30))
+        columns = np.flatnonzero(green.sum(axis=0) > 50)
+        col, _ = pixel_of(fig, ax, f_p, 0)
+        assert len(columns) and np.all(np.abs(columns - col) <= 2), (columns, col)
+    path = out("point_passing_above.png")
+    fig = drawn("spectrum", "--dir", SIM, "--fmax", "500", "-o", path)
+    assert not any(t.startswith("point passing") for t in legend_texts(fig.axes[0]))
+    assert not inside(fig, fig.axes[0], near(pixels(path), "C2", tol=30)).any()
+
+
+def test_profile_radius_panel():
+    """--radius: a panel of |R| against s below the profile, on a log axis; its dots are red
+    where R < 0 (concave) and blue where convex; the bound as a dashed line, found in the
+    CSV (R cut at 0.02 m) or given by --r-max, none when no point is bounded."""
+    path = out("radius.png")
+    fig = drawn("profile", "--csv", PROFILE_BOUNDED, "--radius", "--no-detail", "-o", path)
+    assert png_size(path) == (800, 750)
+    ax = radius_axes(fig)
+    assert ax.get_yscale() == "log" and ax.get_ylabel() == "|R| [m]"
+    assert ax.get_window_extent().y1 < min(a.get_window_extent().y0 for a in fig.axes
+                                           if a.get_xlabel() == "x [mm]")  # below the profile
+    data = np.loadtxt(PROFILE_BOUNDED, delimiter=",", skiprows=1)
+    s, r = data[:, 4] * 1e3, data[:, 5]
+    png = pixels(path)
+    red, blue = inside(fig, ax, near(png, "tab:red")), inside(fig, ax, near(png, "tab:blue"))
+    assert red.sum() > 200 and blue.sum() > 200, (red.sum(), blue.sum())
+    to_col = np.array([pixel_of(fig, ax, v, 0.01)[0] for v in s])
+    for mask, sign, name in ((red, -1, "red"), (blue, 1, "blue")):
+        cols = np.flatnonzero(mask.any(axis=0))  # each within 2 px of a point of that sign
+        apart = np.abs(to_col[np.sign(r) == sign][None, :] - cols[:, None]).min(axis=1)
+        assert (apart <= 2).all(), f"{name} at columns {cols[apart > 2]}, far from such points"
+        assert len(cols) > 0.3 * len(set(to_col[np.sign(r) == sign].astype(int))), name
+    bound = [ln for ln in ax.get_lines() if ln.get_linestyle() == "--"]
+    assert len(bound) == 1 and list(bound[0].get_ydata()) == [0.02, 0.02]
+    _, row = pixel_of(fig, ax, s.mean(), 0.02)
+    grey = inside(fig, ax, near(png, "0.3", tol=20))[int(row) - 1:int(row) + 2]
+    assert grey.sum() > 150, grey.sum()
+    fig = drawn("profile", "--csv", PROFILE, "--radius", "-o", out("radius_detail.png"))
+    assert not [ln for ln in radius_axes(fig).get_lines() if ln.get_linestyle() == "--"]
+    fig = drawn("profile", "--csv", PROFILE, "--radius", "--r-max", "1", "-o", out("radius1.png"))
+    bound = [ln for ln in radius_axes(fig).get_lines() if ln.get_linestyle() == "--"]
+    assert len(bound) == 1 and list(bound[0].get_ydata()) == [1, 1]
 
 
 # --- the computations --------------------------------------------------------------------
@@ -308,6 +585,16 @@ def test_real_database():
     check_png(["heatmap", "--db", db, "--study", "tiny", "--x", "profile.fd_step", "--y",
                "contact.damping", "--z", "torque_in_mean"], "real_heatmap.png")
     check_png(["spectrum", "--db", db, "--job", first[0][:12]], "real_spectrum.png")
+    _check_point_passing(drawn("spectrum", "--db", db, "--job", first[0][:12], "-o",
+                               out("real_spectrum_fp.png")), 400)
+
+
+def _check_point_passing(fig, points):
+    """The point-passing line of a real run: N f_in / 15, f_in from the drawn mesh line."""
+    lines = fig.axes[0].get_lines()
+    mesh = next(ln for ln in lines if ln.get_label().startswith("mesh")).get_xdata()[0]
+    f_p = [ln.get_xdata()[0] for ln in lines if ln.get_label().startswith("point passing")]
+    assert len(f_p) == 1 and np.isclose(f_p[0], points * mesh / 16 / 15), (f_p, mesh)
 
 
 def test_real_simulate_and_profile():
@@ -322,11 +609,19 @@ def test_real_simulate_and_profile():
     check_png(["timeseries", "--dir", sim, "--channels", "stiffness_w1_??,penetration_ext_max",
                "--window", "0.004", "0.006"], "real_sim.png")
     check_png(["spectrum", "--dir", sim], "real_sim_spectrum.png")
+    _check_point_passing(drawn("spectrum", "--dir", sim, "-o", out("real_sim_fp.png")), 400)
     csv = out("real_profile.csv")
     r = subprocess.run([exe, "profile", case, "--set", "profile.points=600", "-o", csv],
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr
     check_png(["profile", "--csv", csv], "real_profile.png")
+    r = subprocess.run([exe, "profile", case, "--set", "profile.points=600", "--set",
+                        "stiffness.r_max=0.02", "-o", csv], capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode == 0, r.stderr
+    fig = drawn("profile", "--csv", csv, "--radius", "-o", out("real_radius.png"))
+    bound = [ln for ln in radius_axes(fig).get_lines() if ln.get_linestyle() == "--"]
+    assert len(bound) == 1 and list(bound[0].get_ydata()) == [0.02, 0.02], bound
 
 
 # --- runner ------------------------------------------------------------------------------

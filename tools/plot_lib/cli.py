@@ -18,25 +18,33 @@ examples:
   tools/plot timeseries --dir out/paper --channels 'elastic_w1_[01]?' -o fig14.png   (globs)
 
 Channels of one unit share an axis; each further unit gets a panel below. Lines of several
-runs are labelled by the swept values that tell them apart. With --window T0 T1 the figure
-has the full run on the left (the window shaded) and the enlarged detail on the right, as
-the paper's figure pairs; --window-only draws just the detail. Long series are decimated
-to each pixel column's minimum and maximum, so peaks are kept.""",
+runs are labelled by the swept values that tell them apart; --labels A,B names the runs
+instead, in the order given. --ylim LO,HI fixes the value range (channels of one unit
+only); the time range is --window. With --window T0 T1 the figure has the full run on the
+left (the window shaded) and the enlarged detail on the right, as the paper's figure pairs;
+--window-only draws just the detail. Long series are decimated to each pixel column's
+minimum and maximum, so peaks are kept.""",
     "sweep": """\
 examples:
   tools/plot sweep --db results.db --study h_sensitivity --x profile.fd_step --y torque_out_p2p -o h.png
   tools/plot sweep --db results.db --study grid --x profile.points --y convergence_time --by contact.damping -o n.png
+  tools/plot sweep --db results.db --study damping --x contact.damping --y efficiency --by contact.damping_depth,contact.friction.mu --labels A,B,C,D -o e.png
 
-A line per value of --by joins the mean of the done jobs at each x. Diverged jobs are
-crosses (x), failed ones plus signs (+), at their metric value, or at the bottom edge when
-it is undefined; --omit-failed leaves them out with a note. The x axis is logarithmic when
-the values are positive and span more than 1.5 decades (--logx / --no-logx to force).""",
+A line per value of --by (or per combination of two keys, --by KEY1,KEY2) joins the mean
+of the done jobs at each x; --labels names the lines, in legend order. An optional key left
+unset (stiffness.k_max: null, SQL NULL) is the value 'none': a legend entry, or a category
+on x (--where KEY=none picks it). Diverged jobs are crosses (x), failed ones plus signs
+(+), at their metric value, or at the bottom edge when it is undefined; --omit-failed
+leaves them out with a note. The x axis is logarithmic when the values are positive and
+span more than 1.5 decades (--logx / --no-logx to force); --xlim and --ylim LO,HI fix the
+ranges (--ylim -1,2 works: a negative LO is not taken for an option).""",
     "heatmap": """\
 example:
   tools/plot heatmap --db results.db --study grid --x profile.points --y contact.damping --z torque_out_p2p -o grid.png
 
-One cell per pair of values (evenly spaced, labelled with the values), the mean of the done
-jobs there; grey = no value, a red cross = diverged (x) or failed (+) with no done job.""",
+One cell per pair of values (evenly spaced, labelled with the values; an optional key left
+unset is the value 'none', after the others), the mean of the done jobs there; grey = no
+value, a red cross = diverged (x) or failed (+) with no done job.""",
     "profile": """\
 example:
   tools/cyclo profile studies/cases/paper.yaml --set profile.points=600 -o profile.csv
@@ -49,7 +57,10 @@ convex, white where the profile is flat (the inflection points); --color log: lo
 on a sequential map, sign not shown. The 16 sleeves (radius q) are drawn at the conjugate
 position of input angle 0 (wheel centre at (e, 0), wheel frame rotated by -pi/15),
 transformed into the wheel frame. A right-hand panel enlarges the pit at sleeve 01
-(--no-detail for the whole profile only).""",
+(--no-detail for the whole profile only). --radius adds a panel below: |R| (dots) and
+|R_exact| (line) against the arc length s, log scaled, blue convex, red concave, and the
+bound R_max as a dashed line (--r-max, else the largest |R| when several points share it
+exactly: the bounded ones; `cyclo profile` reports their number on stderr).""",
     "spectrum": """\
 examples:
   tools/plot spectrum --db results.db --job 3fa2 -o spectrum.png
@@ -58,15 +69,18 @@ examples:
 Amplitude spectrum (numpy rfft, single-sided, a sinusoid of amplitude A shows A) of the
 channel over the steady-state window (--window, else the case's metrics.window), resampled
 to a uniform grid, mean removed, Hann window. Dashed lines: the mesh frequency z_k f_in
-(z_k sleeves, f_in = mean omega_in / 2 pi over the window) and its harmonics.""",
+(z_k sleeves, f_in = mean omega_in / 2 pi over the window) and its harmonics; dash-dotted:
+the point-passing frequency N f_in / z_s (N = profile.points of the run's case, z_s = z_k - 1
+lobes; 2222 Hz for the paper's gearbox), when it is within the plotted range (--fmax or
+--xlim LO,HI to reach it).""",
 }
 
 
 def _common(p):
     p.add_argument("-o", "--output", required=True, metavar="FILE",
                    help="the figure: FILE.png or FILE.svg")
-    p.add_argument("--size", nargs=2, type=float, default=(8.0, 4.5), metavar=("W", "H"),
-                   help="figure size in inches (default 8 4.5)")
+    p.add_argument("--size", nargs=2, type=float, metavar=("W", "H"),
+                   help="figure size in inches (default 8 4.5; profile --radius: 8 7.5)")
     p.add_argument("--dpi", type=int, default=100, help="pixels per inch (default 100)")
     p.add_argument("--title", help="a title over the figure")
 
@@ -83,6 +97,17 @@ def _study_options(p):
     p.add_argument("--study", required=True, metavar="NAME", help="the study's name")
     p.add_argument("--where", action="append", metavar="KEY=VALUE",
                    help="keep only the jobs with this swept value (repeatable)")
+
+
+def _limits(p, x=True):
+    if x:
+        p.add_argument("--xlim", metavar="LO,HI", help="the x axis range")
+    p.add_argument("--ylim", metavar="LO,HI", help="the y axis range")
+
+
+def _labels(p, what):
+    p.add_argument("--labels", metavar="A,B,...", help=f"legend names, one per {what}, "
+                   "instead of the automatic labels")
 
 
 def _window(p, text):
@@ -105,13 +130,18 @@ def build_parser():
                    help="comma-separated channel names or glob patterns, e.g. torque_out,torque_in")
     _window(p, "also draw the enlarged detail T0..T1 [s]")
     p.add_argument("--window-only", action="store_true", help="draw only the --window detail")
+    _labels(p, "run")
+    _limits(p, x=False)
     p.set_defaults(func=lambda a: _kind("series_plots").timeseries(a))
 
     p = _subparser(sub, "sweep", "a metric against a swept parameter, a line per value of --by")
     _study_options(p)
     p.add_argument("--x", required=True, metavar="KEY", help="swept parameter, e.g. profile.points")
     p.add_argument("--y", required=True, metavar="METRIC", help="metric, e.g. torque_out_p2p")
-    p.add_argument("--by", metavar="KEY", help="a second swept parameter: one line per value")
+    p.add_argument("--by", metavar="KEY[,KEY2]",
+                   help="one or two more swept parameters: one line per value (combination)")
+    _labels(p, "line")
+    _limits(p)
     p.add_argument("--logx", action=argparse.BooleanOptionalAction, default=None,
                    help="logarithmic x axis (default: when positive values span > 1.5 decades)")
     p.add_argument("--logy", action="store_true", help="logarithmic y axis")
@@ -138,6 +168,10 @@ def build_parser():
     p.add_argument("--pitch-radius", type=float, default=0.064, metavar="R", help="R_p [m]")
     p.add_argument("--sleeve-radius", type=float, default=0.006, metavar="Q", help="q [m]")
     p.add_argument("--sleeves", type=int, default=16, metavar="Z", help="z_k")
+    p.add_argument("--radius", action="store_true",
+                   help="a panel below: |R| and |R_exact| against arc length s, log scaled")
+    p.add_argument("--r-max", type=float, metavar="R",
+                   help="the bound R_max [m] to draw (default: found in the R column)")
     p.set_defaults(func=lambda a: _kind("profile_plot").profile(a))
 
     p = _subparser(sub, "spectrum", "amplitude spectrum of the output torque of one run")
@@ -147,6 +181,7 @@ def build_parser():
     p.add_argument("--fmax", type=float, metavar="HZ",
                    help="upper frequency (default: 8.5 mesh frequencies, at most Nyquist)")
     p.add_argument("--logy", action="store_true", help="logarithmic amplitude axis")
+    _limits(p)
     p.set_defaults(func=lambda a: _kind("series_plots").spectrum(a))
 
     for p in sub.choices.values():
@@ -160,8 +195,22 @@ def _kind(module):
     return importlib.import_module(f"{__package__}.{module}")
 
 
+LIMIT_OPTIONS = ("--xlim", "--ylim")
+
+
+def _join_limits(argv):
+    """--ylim -1,2 -> --ylim=-1,2: argparse would take a negative LO for an option."""
+    out = []
+    for a in argv:
+        if out and out[-1] in LIMIT_OPTIONS and a[:1] == "-" and a[1:2] in "0123456789.":
+            out[-1] += "=" + a
+        else:
+            out.append(a)
+    return out
+
+
 def main(argv=None):
-    args = build_parser().parse_args(argv)
+    args = build_parser().parse_args(_join_limits(sys.argv[1:] if argv is None else argv))
     try:
         from .draw import check_output
         check_output(args.output)

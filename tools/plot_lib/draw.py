@@ -13,9 +13,11 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from .labels import value_text  # noqa: E402
 from .source import PlotError  # noqa: E402
 
 FORMATS = (".png", ".svg")
+DEFAULT_SIZE = (8.0, 4.5)  # inches, when --size is not given
 RASTERIZE_ABOVE = 20000  # points in one axes beyond which SVG lines become a bitmap
 
 
@@ -28,11 +30,11 @@ def check_output(path):
         raise PlotError(f"{path}: no such directory {parent}")
 
 
-def new_figure(args, nrows=1, ncols=1, note_band=False, **kwargs):
-    """A constrained-layout figure of args.size inches at args.dpi; axes as a 2-D array.
-    note_band leaves a strip at the bottom for add_note."""
-    fig, axes = plt.subplots(nrows, ncols, figsize=args.size, dpi=args.dpi, squeeze=False,
-                             layout="constrained", **kwargs)
+def new_figure(args, nrows=1, ncols=1, note_band=False, default_size=DEFAULT_SIZE, **kwargs):
+    """A constrained-layout figure of args.size inches (else default_size) at args.dpi; axes
+    as a 2-D array. note_band leaves a strip at the bottom for add_note."""
+    fig, axes = plt.subplots(nrows, ncols, figsize=args.size or default_size, dpi=args.dpi,
+                             squeeze=False, layout="constrained", **kwargs)
     if note_band:
         fig.get_layout_engine().set(rect=(0, 0.045, 1, 0.955))
     return fig, axes
@@ -81,5 +83,30 @@ def window_slice(t, t0, t1):
     return slice(i0, i1)
 
 
+def parse_limits(text, option, log=False):
+    """--ylim LO,HI -> (LO, HI): two finite numbers, LO < HI, LO > 0 on a log axis."""
+    try:
+        lo, hi = (float(v) for v in text.split(","))
+    except ValueError:
+        raise PlotError(f"{option} {text}: expected LO,HI (two numbers, e.g. {option} 0,2.5)") \
+            from None
+    if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
+        raise PlotError(f"{option} {text}: expected LO,HI with LO < HI, both finite")
+    if log and lo <= 0:
+        raise PlotError(f"{option} {text}: the axis is logarithmic, expected LO > 0")
+    return lo, hi
+
+
+def parse_labels(text, expected, what):
+    """--labels A,B,... -> the names, exactly one per run or line."""
+    names = [n.strip() for n in text.split(",")]
+    if len(names) != expected:
+        raise PlotError(f"--labels {text}: {len(names)} names given, {expected} expected "
+                        f"({what})")
+    if not all(names):
+        raise PlotError(f"--labels {text}: an empty name; expected NAME1,NAME2,...")
+    return names
+
+
 def fmt_value(v):
-    return f"{v:g}" if isinstance(v, (int, float)) and not isinstance(v, bool) else str(v)
+    return value_text(v)

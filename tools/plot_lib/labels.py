@@ -155,11 +155,19 @@ def parameter_label(key):
     return with_unit(name, unit)
 
 
+def value_text(value):
+    """A swept value as text: numbers by %g, an unset optional key (SQL NULL) as 'none'."""
+    if value is None:
+        return "none"
+    return f"{value:g}" if isinstance(value, (int, float)) and not isinstance(value, bool) \
+        else str(value)
+
+
 def parameter_value(key, value):
-    """'C = 300 N s/m' for a legend."""
+    """'C = 300 N s/m' for a legend; 'K_max = none' for an unset optional key."""
     name, symbol, unit = PARAMETERS.get(key, (key, key, ""))
-    text = f"{value:g}" if isinstance(value, (int, float)) else str(value)
-    return f"{symbol or key} = {text}" + (f" {unit}" if unit else "")
+    return f"{symbol or key} = {value_text(value)}" + (
+        f" {unit}" if unit and value is not None else "")
 
 
 def metric_label(name):

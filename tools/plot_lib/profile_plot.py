@@ -6,7 +6,10 @@ from matplotlib.colors import Normalize
 from matplotlib.patches import Circle
 
 from . import draw
-from .source import read_profile_csv
+from .source import PlotError, read_profile_csv
+
+CONVEX, CONCAVE = "tab:blue", "tab:red"  # as the signed map: blue convex, red concave
+RADIUS_SIZE = (8.0, 7.5)  # default inches with the --radius panel
 
 
 def sleeve_centres(e, pitch_radius, sleeves):
@@ -28,7 +31,21 @@ def profile(args):
     x, y = p["x"] * MM, p["y"] * MM
     cx, cy = sleeve_centres(args.eccentricity, args.pitch_radius, args.sleeves)
     q = args.sleeve_radius * MM
-    fig, axes = draw.new_figure(args, 1, 2 if args.detail else 1)
+    ncols = 2 if args.detail else 1
+    if args.radius:
+        if "s" not in p:
+            raise PlotError(f"{args.csv}: --radius needs the arc length column s (of cyclo "
+                            "profile: i,t,x,y,s,R,R_exact)")
+        if args.r_max is not None and not args.r_max > 0:
+            raise PlotError(f"--r-max {args.r_max:g}: expected a positive radius [m]")
+        fig, axes = draw.new_figure(args, 2, ncols, default_size=RADIUS_SIZE,
+                                    height_ratios=[2.2, 1])
+        grid = axes[1][0].get_subplotspec().get_gridspec()
+        for ax in axes[1]:
+            ax.remove()
+        _radius_panel(fig.add_subplot(grid[1, :]), p, args.r_max)
+    else:
+        fig, axes = draw.new_figure(args, 1, ncols)
     color, norm, cmap, label, ticks = _colouring(radius, args.color)
     dot = float(np.clip(6000 / len(x), 1.5, 8))  # point area: visible for few points
     for i, ax in enumerate(axes[0]):
@@ -82,6 +99,39 @@ def _colouring(radius, mode):
     ticks[0.0] = f"$\\pm${big:.2g}"
     return (np.sign(r) * depth(magnitude), Normalize(-1, 1), "RdBu",
             "Curvature radius R [m] (negative = concave)", ticks)
+
+
+def bound_of(radius):
+    """R_max as the CSV shows it: the largest |R| when several points have exactly it (R
+    was cut off there; computed radii hardly ever repeat to the last bit), else None."""
+    mag = np.abs(radius[np.isfinite(radius)])
+    top = float(mag.max()) if mag.size else 0.0
+    return top if top > 0 and (mag == top).sum() >= 2 else None
+
+
+def _radius_panel(ax, p, r_max):
+    """|R| (dots) and |R_exact| (thin line) against arc length, log scaled, coloured by the
+    sign (blue convex, red concave); the bound R_max dashed."""
+    s = p["s"] * MM
+    for values, exact in ((p["R_exact"], True), (p["R"], False)):
+        name = "R$_{exact}$" if exact else "R"
+        for sign, color, side in ((1, CONVEX, "convex"), (-1, CONCAVE, "concave")):
+            part = np.sign(values) == sign
+            if exact:  # a line broken where the sign changes
+                ax.plot(s, np.where(part, np.abs(values), np.nan), lw=0.8, color=color,
+                        alpha=0.45, label=f"|{name}|, {side}")
+            else:
+                ax.scatter(s[part], np.abs(values[part]), s=5, color=color, linewidths=0,
+                           label=f"|{name}|, {side}", zorder=2, rasterized=len(s) > 5000)
+    bound = r_max if r_max is not None else bound_of(p["R"])
+    if bound:
+        ax.axhline(bound, color="0.3", lw=0.9, ls="--", label=f"bound R$_{{max}}$ = {bound:g} m")
+    ax.set_yscale("log")
+    ax.set_xlim(s.min(), s.max())
+    ax.set_xlabel("Arc length s [mm]")
+    ax.set_ylabel("|R| [m]")
+    ax.grid(True, which="both", lw=0.3, alpha=0.5)
+    ax.legend(fontsize=7, loc="lower center", bbox_to_anchor=(0.5, 1.0), ncol=5, frameon=False)
 
 
 def _zoom(ax, x, y, q):

@@ -45,6 +45,9 @@ def _label_by_parameters(runs):
 
 def timeseries(args):
     runs = load_runs(args)
+    if args.labels:
+        for r, name in zip(runs, draw.parse_labels(args.labels, len(runs), "one per run")):
+            r.label = name
     specs = [c.strip() for c in args.channels.split(",") if c.strip()]
     if not specs:
         raise PlotError("--channels: name at least one channel")
@@ -52,6 +55,11 @@ def timeseries(args):
     for r in runs[1:]:
         r.resolve(names)
     groups = _by_unit(names)
+    ylim = draw.parse_limits(args.ylim, "--ylim") if args.ylim else None
+    if ylim and len(groups) > 1:
+        raise PlotError(f"--ylim {args.ylim}: the channels have {len(groups)} units (one panel "
+                        "each); expected channels of one unit")
+    named = len(runs) > 1 or bool(args.labels)  # lines carry the run's label
     data = [(r, r.get(["t"] + names)) for r in runs]
     full, detail = _panels(args, data)
     spans = [p for p in (full, detail) if p]
@@ -59,9 +67,11 @@ def timeseries(args):
     fig, axes = draw.new_figure(args, len(groups), len(spans), sharex="col")
     for row, group in enumerate(groups):
         for col, span in enumerate(spans):
-            _draw_panel(axes[row][col], data, group, span, shade if col == 0 else None)
+            _draw_panel(axes[row][col], data, group, span, shade if col == 0 else None, named)
+            if ylim:
+                axes[row][col].set_ylim(*ylim)
         axes[row][0].set_ylabel(axis_label(group))
-    _legends(fig, axes, data, groups)
+    _legends(fig, axes, data, groups, named)
     for col in range(len(spans)):
         axes[-1][col].set_xlabel(with_unit("Time", "s"))
     if shade:
@@ -92,7 +102,7 @@ def _panels(args, data):
     return (None if args.window_only else (t_lo, t_hi)), (t0, t1)
 
 
-def _draw_panel(ax, data, names, span, shade):
+def _draw_panel(ax, data, names, span, shade, named):
     t0, t1 = span
     lines = [(r, n) for r, _ in data for n in names]
     points = 0
@@ -101,7 +111,7 @@ def _draw_panel(ax, data, names, span, shade):
         s = draw.window_slice(d["t"], t0, t1)
         t, y = draw.decimate(d["t"][s], d[name][s])
         points += len(t)
-        ax.plot(t, y, lw=0.8, color=color, label=_line_label(run, name, data, names))
+        ax.plot(t, y, lw=0.8, color=color, label=_line_label(run, name, names, named))
     if points > draw.RASTERIZE_ABOVE:
         for line in ax.get_lines():
             line.set_rasterized(True)
@@ -111,25 +121,25 @@ def _draw_panel(ax, data, names, span, shade):
         ax.axvspan(*shade, color="0.85", zorder=0)
 
 
-def _line_label(run, name, data, names):
+def _line_label(run, name, names, named):
     """The detail when the axis shows one quantity (its name is the y label), else the name;
-    prefixed by the run when there are several."""
+    prefixed by the run when there are several or --labels names them."""
     label = channel_label(name)
     one_quantity = len({channel_label(n).quantity for n in names}) == 1
     channel = label.detail if one_quantity and label.detail else label.name()
-    if len(data) == 1:
+    if not named:
         return channel
     return run.label if len(names) == 1 else f"{run.label}: {channel}"
 
 
-def _legends(fig, axes, data, groups):
+def _legends(fig, axes, data, groups, named):
     """A legend per row, inside its first panel; a row of many lines (the 16 sleeves) gets
     a strip at the right of the figure instead, when it is the only such row."""
     counts = [len(data) * len(g) for g in groups]
     crowded = [row for row, n in enumerate(counts) if n > 8]
     for row, (group, n) in enumerate(zip(groups, counts)):
         ax = axes[row][0]
-        if n == 1 and not channel_label(group[0]).detail:
+        if n == 1 and not channel_label(group[0]).detail and not named:
             continue  # the y label says it all
         if len(crowded) == 1 and row == crowded[0]:
             ncol = math.ceil(n / 24)
@@ -172,16 +182,28 @@ def spectrum(args):
     f_in = (np.mean(d["omega_in"][sel]) / (2 * np.pi) if have_speed
             else run.case_value("drive.speed_rpm", 0) / 60)
     z_k = run.case_value("gearbox.sleeves", 16)
-    f_max = args.fmax or (min(f[-1], 8.5 * z_k * f_in) if f_in > 0 else f[-1])
-    keep = f <= f_max
+    if args.xlim and args.fmax:
+        raise PlotError(f"--xlim {args.xlim} and --fmax {args.fmax:g}: expected one of them")
+    f_lo, f_max = draw.parse_limits(args.xlim, "--xlim") if args.xlim else (0, args.fmax or (
+        min(f[-1], 8.5 * z_k * f_in) if f_in > 0 else f[-1]))
+    ylim = draw.parse_limits(args.ylim, "--ylim", args.logy) if args.ylim else None
+    keep = (f >= f_lo) & (f <= f_max)
+    if args.xlim and keep.sum() < 2:
+        raise PlotError(f"--xlim {args.xlim}: fewer than 2 frequencies of the spectrum "
+                        f"(0..{f[-1]:.4g} Hz, step {f[1]:.3g} Hz) in the range")
     fig, axes = draw.new_figure(args)
     ax = axes[0][0]
     ax.plot(f[keep], amp[keep], lw=0.8, color="C0")
     if f_in > 0:
-        _mark_harmonics(ax, z_k * f_in, f_max, z_k)
-    ax.set_xlim(0, f_max)
+        _mark_harmonics(ax, z_k * f_in, f_lo, f_max, z_k)
+        _mark_point_passing(ax, run, f_in, z_k - 1, f_lo, f_max)
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=8, loc="upper right", bbox_to_anchor=(1, 0.93))
+    ax.set_xlim(f_lo, f_max)
     if args.logy:
         ax.set_yscale("log")
+    if ylim:
+        ax.set_ylim(*ylim)
     label = channel_label(channel)
     ax.set_xlabel(with_unit("Frequency", "Hz"))
     ax.set_ylabel(with_unit(f"{label.name()} amplitude", label.unit))
@@ -200,11 +222,35 @@ def _steady_window(args, run, t):
     return t0, t1
 
 
-def _mark_harmonics(ax, f_mesh, f_max, z_k):
-    for k in range(1, int(f_max / f_mesh) + 1):
+def _mark_harmonics(ax, f_mesh, f_lo, f_max, z_k):
+    """The mesh frequency and its harmonics within f_lo..f_max, numbered at the top."""
+    ks = [k for k in range(1, int(f_max / f_mesh) + 1) if k * f_mesh >= f_lo]
+    for k in ks:
         ax.axvline(k * f_mesh, color="C3", lw=0.7, ls="--", alpha=0.7,
                    label=f"mesh frequency $z_k f_{{in}}$ = {z_k} x {f_mesh / z_k:.4g} Hz = "
-                         f"{f_mesh:.4g} Hz, harmonics" if k == 1 else None)
+                         f"{f_mesh:.4g} Hz, harmonics" if k == ks[0] else None)
         ax.text(k * f_mesh, 0.98, f" {k}", transform=ax.get_xaxis_transform(), color="C3",
                 fontsize=7, va="top")
-    ax.legend(fontsize=8, loc="upper right", bbox_to_anchor=(1, 0.93))
+
+
+POINT_PASSING_COLOR = "C2"
+
+
+def point_passing_frequency(run, f_in, z_s):
+    """N f_in / z_s [Hz]: the rate at which the N profile points of a wheel pass one sleeve
+    (z_s lobes; MODEL.md §1-2); None when the run's case does not give N."""
+    n = run.case_value("profile.points")
+    if not isinstance(n, (int, float)) or n <= 0 or z_s <= 0:
+        return None
+    return n * f_in / z_s
+
+
+def _mark_point_passing(ax, run, f_in, z_s, f_lo, f_max):
+    """A labelled line at the point-passing frequency, when it is in the plotted range."""
+    f_p = point_passing_frequency(run, f_in, z_s)
+    if f_p is None or not f_lo <= f_p <= f_max:
+        return
+    n = run.case_value("profile.points")
+    ax.axvline(f_p, color=POINT_PASSING_COLOR, lw=1.0, ls="-.",
+               label=f"point passing $N f_{{in}} / z_s$ = {n:g} x {f_in:.4g} / {z_s} Hz = "
+                     f"{f_p:.4g} Hz")

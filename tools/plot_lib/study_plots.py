@@ -5,7 +5,7 @@ from matplotlib.colors import LogNorm
 from matplotlib.lines import Line2D
 
 from . import draw
-from .labels import metric_label, parameter_label, parameter_value
+from .labels import metric_label, parameter_label, parameter_value, value_text
 from .source import Database, PlotError
 
 BAD_MARKERS = {"diverged": "x", "failed": "+"}
@@ -57,8 +57,8 @@ def _where(study, jobs, clause):
         want = float(text)
         match = [j for j in jobs if _is_number(j.params.get(key))
                  and np.isclose(j.params[key], want, rtol=1e-9, atol=0)]
-    except ValueError:
-        match = [j for j in jobs if str(j.params.get(key)) == text]
+    except ValueError:  # text, or 'none' for an unset optional key (SQL NULL)
+        match = [j for j in jobs if value_text(j.params.get(key)) == text]
     if not match:
         values = sorted({draw.fmt_value(j.params.get(key)) for j in jobs})
         raise PlotError(f"--where {clause}: no finished job has that value "
@@ -68,12 +68,17 @@ def _where(study, jobs, clause):
 
 class Axis:
     """Positions of a parameter's values: the numbers themselves (sorted), or 0..n-1 for
-    text (in the study's order, e.g. rk2, rk4, dopri5)."""
+    text (in the study's order, e.g. rk2, rk4, dopri5). An optional key left unset (SQL
+    NULL, None here) is one more category, 'none', after the others; numbers with a none
+    among them are categories too (sorted)."""
 
     def __init__(self, values):
         values = list(dict.fromkeys(values))
-        self.numeric = all(_is_number(v) for v in values)
-        self.values = sorted(values) if self.numeric else values
+        known = [v for v in values if v is not None]
+        numbers = all(_is_number(v) for v in known)
+        self.numeric = numbers and bool(known) and len(known) == len(values)
+        self.values = (sorted(known) if numbers else known) + (
+            [None] if len(known) < len(values) else [])
 
     def position(self, v):
         return v if self.numeric else self.values.index(v)
@@ -86,24 +91,32 @@ class Axis:
 # --- sweep -------------------------------------------------------------------------------
 
 def sweep(args):
-    keys = [("--x", args.x)] + ([("--by", args.by)] if args.by else [])
+    by = [k.strip() for k in args.by.split(",")] if args.by else []
+    if len(by) > 2 or not all(by):
+        raise PlotError(f"--by {args.by}: expected one or two swept keys, KEY or KEY1,KEY2")
+    keys = [("--x", args.x)] + [("--by", k) for k in by]
     study, resolved, metric, jobs, notes = load_study(args, keys, "y")
-    xkey, bykey = resolved[0], (resolved[1] if args.by else None)
-    if bykey == xkey:
+    xkey, bykeys = resolved[0], resolved[1:]
+    if xkey in bykeys:
         raise PlotError("--by must name another parameter than --x")
+    if len(set(bykeys)) < len(bykeys):
+        raise PlotError(f"--by {args.by}: expected two different keys")
     jobs, more = _split_bad(jobs, args.omit_failed)
     notes += more
     xaxis = Axis([j.params.get(xkey) for j in jobs])
     groups = {}
-    for j in jobs:
-        groups.setdefault(j.params.get(bykey) if bykey else None, []).append(j)
+    for j in jobs:  # one line per combination of the --by values
+        groups.setdefault(tuple(j.params.get(k) for k in bykeys), []).append(j)
+    byaxes = [Axis([j.params.get(k) for j in jobs]) for k in bykeys]
+    order = sorted(groups, key=lambda g: [a.values.index(v) for a, v in zip(byaxes, g)])
+    names = draw.parse_labels(args.labels, len(order), "one per line") if args.labels else None
     fig, axes = draw.new_figure(args, note_band=True)
     ax = axes[0][0]
-    order = Axis(groups)
-    for value, color in zip(order.values, draw.colors(len(groups))):
-        label = parameter_value(bykey, value) if bykey else None
+    for i, (value, color) in enumerate(zip(order, draw.colors(len(groups)))):
+        label = names[i] if names else ", ".join(
+            parameter_value(k, v) for k, v in zip(bykeys, value)) or None
         notes += _draw_group(ax, groups[value], xkey, xaxis, color, label)
-    _finish_sweep(ax, args, study, xkey, metric, xaxis, groups, bykey)
+    _finish_sweep(ax, args, study, xkey, metric, xaxis, groups, bykeys)
     if notes:
         draw.add_note(fig, "; ".join(dict.fromkeys(notes)))
     draw.save(fig, args)
@@ -146,7 +159,7 @@ def _draw_group(ax, jobs, xkey, xaxis, color, label):
     return notes
 
 
-def _finish_sweep(ax, args, study, xkey, metric, xaxis, groups, bykey):
+def _finish_sweep(ax, args, study, xkey, metric, xaxis, groups, bykeys):
     logx = xaxis.auto_log() if args.logx is None else args.logx
     if logx:
         if not (xaxis.numeric and xaxis.values[0] > 0):
@@ -154,8 +167,15 @@ def _finish_sweep(ax, args, study, xkey, metric, xaxis, groups, bykey):
         ax.set_xscale("log")
     if args.logy:
         ax.set_yscale("log")
+    if args.xlim:
+        if not xaxis.numeric:
+            raise PlotError(f"--xlim {args.xlim}: {xkey} is not numeric (text or 'none' "
+                            "values are categories); expected a numeric --x")
+        ax.set_xlim(*draw.parse_limits(args.xlim, "--xlim", logx))
+    if args.ylim:
+        ax.set_ylim(*draw.parse_limits(args.ylim, "--ylim", args.logy))
     if not xaxis.numeric:
-        ax.set_xticks(range(len(xaxis.values)), [str(v) for v in xaxis.values])
+        ax.set_xticks(range(len(xaxis.values)), [value_text(v) for v in xaxis.values])
     ax.set_xlabel(parameter_label(xkey))
     ax.set_ylabel(metric_label(metric))
     ax.set_title(f"study {study.name}", fontsize=9)
@@ -169,8 +189,8 @@ def _finish_sweep(ax, args, study, xkey, metric, xaxis, groups, bykey):
                 j.status == status and j.value is None for g in groups.values() for j in g)
                 else ""))
     if handles:
-        ax.legend(handles, labels, fontsize=8, title=parameter_label(bykey) if bykey else None,
-                  title_fontsize=8)
+        title = None if args.labels else ", ".join(parameter_label(k) for k in bykeys) or None
+        ax.legend(handles, labels, fontsize=8, title=title, title_fontsize=8)
 
 
 # --- heatmap -----------------------------------------------------------------------------
