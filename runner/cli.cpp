@@ -4,7 +4,10 @@
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <charconv>
+#include <cerrno>
+#include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <fmt/format.h>
 #include <iostream>
 
@@ -118,7 +121,13 @@ int run_cli(int argc, char** argv) {
 
   try {
     setup_logging(log_level);
-    return action ? action() : kExitBadInput;
+    const int code = action ? action() : kExitBadInput;
+    // What fmt::print wrote (summaries, reports) must have reached its destination.
+    if (std::fflush(stdout) != 0) {
+      std::cerr << "cyclo: error: standard output: cannot write: " << std::strerror(errno) << "\n";
+      return kExitBadInput;
+    }
+    return code;
   } catch (const InputError& e) {
     std::cerr << "cyclo: error: " << e.what() << "\n";
     return kExitBadInput;

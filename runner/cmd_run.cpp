@@ -52,8 +52,12 @@ int run_run(RunArgs& a) {
 
   RunSummary r;
   try {
-    // A dry run writes nothing: a database that does not exist yet is an empty one.
-    const bool absent = o.dry_run && !std::filesystem::exists(db_path);
+    // A dry run writes nothing: a database that does not exist yet, or an empty file (which
+    // a run takes as a new database), holds no jobs.
+    std::error_code ec;
+    const bool absent = o.dry_run && (!std::filesystem::exists(db_path, ec) ||
+                                      (std::filesystem::is_regular_file(db_path, ec) &&
+                                       std::filesystem::file_size(db_path, ec) == 0));
     ResultsDb db(absent ? ":memory:" : db_path, absent || !o.dry_run ? sql::Open::create : sql::Open::read_only);
     r = run_study(s, db, o);
   } catch (const sql::Error& e) {

@@ -120,3 +120,30 @@ TEST(Cli, ProfileWritesOneRowPerPointWithItsColumns) {
   EXPECT_NEAR(r_min, 0.0552, 2e-5);
   EXPECT_NEAR(r_max, 0.0608, 2e-6);
 }
+
+// A result that cannot be written is an error, not a silent exit 0 (stdout on a full disk).
+TEST(Cli, AFullStandardOutputIsAnError) {
+  const std::string demo = std::string(CYCLO_SOURCE_DIR) + "/studies/demo.yaml";
+  const std::string err = testing::TempDir() + "/cyclo-full-stderr.txt";
+  for (const std::string& args : {"expand " + demo, "slurm " + demo}) {
+    const Output o =
+        cyclo::test::run_shell(std::string(CYCLO_EXE) + " " + args + " >/dev/full", err);
+    EXPECT_EQ(o.code, 2) << args;
+    EXPECT_NE(o.err.find("standard output: cannot write: No space left on device"),
+              std::string::npos)
+        << args << ": " << o.err;
+  }
+}
+
+// An empty file is a new database to `run`, and so to its dry run.
+TEST(Cli, DryRunTakesAnEmptyFileAsANewDatabase) {
+  const std::string db = testing::TempDir() + "/cyclo-empty.db";
+  std::FILE* f = std::fopen(db.c_str(), "w");
+  ASSERT_NE(f, nullptr);
+  std::fclose(f);
+  const Output o =
+      run_cyclo("run " + std::string(CYCLO_SOURCE_DIR) + "/studies/demo.yaml --dry-run --db " + db);
+  EXPECT_EQ(o.code, 0) << o.out;
+  EXPECT_NE(o.out.find("30 jobs, 0 already stored; would run 30"), std::string::npos) << o.out;
+  std::remove(db.c_str());
+}
