@@ -396,12 +396,21 @@ std::map<std::string, JobState> ResultsDb::job_states(const std::vector<std::str
   sql::Connection& db = impl_->db;
   sql::Transaction snapshot(db, sql::Transaction::read);
   auto q = db.prepare(
-      "SELECT j.status, p.git_commit FROM jobs j LEFT JOIN provenance p ON p.id = "
-      "j.provenance_id WHERE j.id = ?");
+      "SELECT j.status, p.git_commit, t.every, t.columns_json FROM jobs j "
+      "LEFT JOIN provenance p ON p.id = j.provenance_id LEFT JOIN timeseries t ON t.job = j.id "
+      "WHERE j.id = ?");
   std::map<std::string, JobState> states;
   for (const auto& id : ids) {
     q.bind(1, id);
-    if (q.step()) states[id] = {parse_status(q.text(0)), q.text(1)};
+    if (q.step()) {
+      JobState& s = states[id];
+      s.status = parse_status(q.text(0));
+      s.commit = q.text(1);
+      if (!q.is_null(2)) {
+        s.series_every = static_cast<int>(q.integer(2));
+        s.series_columns = json_strings(db, q.text(3));
+      }
+    }
     q.reset();
   }
   return states;

@@ -87,6 +87,8 @@ struct JobResult {
 struct JobState {
   JobStatus status = JobStatus::pending;
   std::string commit;  // provenance commit of its result ("" when pending)
+  int series_every = 0;                     // its stored time series: 0 when none
+  std::vector<std::string> series_columns;  // (t first)
 };
 
 class ResultsDb {

@@ -16,9 +16,8 @@ std::string padded(int number, size_t width) {
   return s;
 }
 
-}  // namespace
-
-std::vector<std::string> channel_names(const Model& m) {
+// The row's channel names for a gearbox of these sleeve and pin counts.
+std::vector<std::string> names_for(int sleeves_ext, int sleeves_int) {
   std::vector<std::string> names = {"t",
                                     "phi_in",
                                     "omega_in",
@@ -37,21 +36,31 @@ std::vector<std::string> channel_names(const Model& m) {
                                     "penetration_int_max",
                                     "force_ext_max",
                                     "force_int_max"};
-  const size_t width = std::max<size_t>(2, std::to_string(m.sleeves_ext).size());
-  for (int k = 0; k < m.sleeves_ext; ++k) names.push_back("force_ext_" + padded(k + 1, width));
-  for (int j = 0; j < m.sleeves_int; ++j) names.push_back("force_int_" + std::to_string(j + 1));
+  const size_t width = std::max<size_t>(2, std::to_string(sleeves_ext).size());
+  for (int k = 0; k < sleeves_ext; ++k) names.push_back("force_ext_" + padded(k + 1, width));
+  for (int j = 0; j < sleeves_int; ++j) names.push_back("force_int_" + std::to_string(j + 1));
   static constexpr const char* kFields[kPairFields] = {"fn_", "penetration_", "stiffness_",
                                                        "vn_", "elastic_",     "dissipated_"};
   auto pair = [&](const std::string& suffix) {
     for (const char* f : kFields) names.push_back(f + suffix);
   };
   for (int w = 0; w < kWheels; ++w)
-    for (int k = 0; k < m.sleeves_ext; ++k)
+    for (int k = 0; k < sleeves_ext; ++k)
       pair("w" + std::to_string(w + 1) + "_" + padded(k + 1, width));
   for (int w = 0; w < kWheels; ++w)
-    for (int j = 0; j < m.sleeves_int; ++j)
+    for (int j = 0; j < sleeves_int; ++j)
       pair("w" + std::to_string(w + 1) + "_i" + std::to_string(j + 1));
   return names;
+}
+
+}  // namespace
+
+std::vector<std::string> channel_names(const Model& m) {
+  return names_for(m.sleeves_ext, m.sleeves_int);
+}
+
+std::vector<std::string> channel_names(const Case& c) {
+  return names_for(c.gearbox.sleeves, c.gearbox.output.pins);
 }
 
 // ---- Recorder --------------------------------------------------------------------------

@@ -67,6 +67,9 @@ std::span<const std::string_view> metric_names();
 
 // The recorded channel names, in row order (table above).
 std::vector<std::string> channel_names(const Model& model);
+// The same from the case alone (they depend only on gearbox.sleeves and
+// gearbox.output.pins): no profile is built.
+std::vector<std::string> channel_names(const Case& c);
 
 // Receives the recorded time series: columns() once, then row() for t = 0 and every
 // `every`-th step (and the last one). Channel names and units: the table above.

@@ -70,6 +70,8 @@ int run_run(RunArgs& a) {
   if (r.stale)
     fmt::print(" ({} computed by another cyclo commit{})", r.stale,
                o.rerun_stale ? ", run again" : "; --rerun-stale runs them again");
+  if (r.series_missing)
+    fmt::print(" ({} without this study's time series, run again to store it)", r.series_missing);
   if (r.failed_before) fmt::print(", {} failed before (--retry-failed)", r.failed_before);
   if (o.dry_run) {
     fmt::print("; would run {} with {} threads into {}\n", r.to_run, o.threads, db_path);

@@ -4,6 +4,7 @@
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <condition_variable>
 #include <csignal>
@@ -33,7 +34,29 @@ extern "C" void on_interrupt(int sig) {
 struct Todo {
   std::string id;
   Case value;
+  TimeseriesRequest series;
 };
+
+// The time series to store when a finished job runs again for this study's request, or
+// nullopt when its stored series already holds what the study asks for (a job computed for
+// another study may have none, or others). With the same sampling the stored channels are
+// kept beside the new ones, so that two studies sharing jobs do not undo each other.
+std::optional<TimeseriesRequest> series_to_store(const JobState& s, const TimeseriesRequest& want,
+                                                 const Case& c) {
+  if (want.every == 0) return std::nullopt;
+  const std::vector<std::string> asked = want.channels.empty() ? channel_names(c) : want.channels;
+  const auto& have = s.series_columns;
+  if (s.series_every == want.every && std::all_of(asked.begin(), asked.end(), [&](const auto& n) {
+        return std::find(have.begin(), have.end(), n) != have.end();
+      }))
+    return std::nullopt;
+  TimeseriesRequest r = want;
+  if (s.series_every == want.every && !want.channels.empty())
+    for (const auto& n : have)
+      if (n != "t" && std::find(r.channels.begin(), r.channels.end(), n) == r.channels.end())
+        r.channels.push_back(n);
+  return r;
+}
 
 // The single writer: results arrive from the simulating threads, each is stored in its own
 // transaction, in the order the jobs finished.
@@ -120,7 +143,7 @@ RunSummary run_study(const Study& study, ResultsDb& db, const RunOptions& option
     if (job.index % options.shards != options.shard) continue;
     std::string json = case_json(job.value);
     StudyJob link{job.index, job_hash(json), std::move(json), job_parameters(study, job.value)};
-    all.push_back({link.id, job.value});
+    all.push_back({link.id, job.value, study.timeseries});
     links.push_back(std::move(link));
   }
   sum.jobs = static_cast<long long>(links.size());
@@ -140,11 +163,15 @@ RunSummary run_study(const Study& study, ResultsDb& db, const RunOptions& option
     const JobStatus s = it == states.end() ? JobStatus::pending : it->second.status;
     const bool result = s == JobStatus::done || s == JobStatus::diverged;
     const bool stale = result && it->second.commit != commit;
+    std::optional<TimeseriesRequest> series;
+    if (result) series = series_to_store(it->second, study.timeseries, t.value);
     sum.already += result;
     sum.stale += stale;
+    sum.series_missing += series.has_value();
     sum.failed_before += s == JobStatus::failed && !options.retry_failed;
+    if (series) t.series = std::move(*series);
     if (s == JobStatus::pending || (s == JobStatus::failed && options.retry_failed) ||
-        (stale && options.rerun_stale))
+        (stale && options.rerun_stale) || series)
       todo.push_back(std::move(t));
   }
   sum.to_run = static_cast<long long>(todo.size());
@@ -169,7 +196,7 @@ RunSummary run_study(const Study& study, ResultsDb& db, const RunOptions& option
       const size_t i = next++;
       if (i >= todo.size() || g_interrupted) break;
       std::optional<JobResult> r =
-          execute_job(todo[i].id, todo[i].value, study.timeseries, control);
+          execute_job(todo[i].id, todo[i].value, todo[i].series, control);
       if (!r) break;  // abandoned after Ctrl-C
       (r->status == JobStatus::done ? done : r->status == JobStatus::diverged ? diverged : failed)++;
       if (r->status == JobStatus::failed)

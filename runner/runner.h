@@ -28,6 +28,7 @@ struct RunSummary {
   long long repeats = 0;    // sweep entries that repeat another job
   long long already = 0;    // done or diverged before this run
   long long stale = 0;      // of those, computed by another commit
+  long long series_missing = 0;  // of those, without the time series the study asks for
   long long to_run = 0;
   long long done = 0, diverged = 0, failed = 0;  // this run
   long long failed_before = 0;  // failed earlier and not retried

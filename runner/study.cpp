@@ -577,13 +577,7 @@ void read_timeseries(const YAML::Node& t, Study& s, Problems& p) {
                       "store every channel), got {}", describe(channels)));
     return;
   }
-  std::vector<std::string> names;
-  try {
-    names = channel_names(*build_model(s.base));
-  } catch (const std::invalid_argument& e) {
-    p.add({s.case_path}, e.what());
-    return;
-  }
+  const std::vector<std::string> names = channel_names(s.base);
   const bool counts_swept = std::any_of(s.swept.begin(), s.swept.end(), [](int k) {
     return k == key_index("gearbox.sleeves") || k == key_index("gearbox.output.pins");
   });

@@ -181,6 +181,52 @@ TEST_F(Runner, SameCaseInTwoStudiesIsOneJob) {
   EXPECT_EQ(count(db(), "SELECT COUNT(*) FROM jobs"), 7);
 }
 
+// A job computed for another study holds no time series, or other channels: a study that
+// asks for one runs the job again to store it (same metrics, bit for bit), keeping the
+// channels stored before when the sampling is the same.
+TEST_F(Runner, AStudyGetsTheTimeSeriesItAsksForOfJobsSharedWithAnother) {
+  auto with_series = [&](const std::string& name, const std::string& series) {
+    const fs::path p = dir_ / (name + ".yaml");
+    std::ofstream(p) << "study: " << name << "\ncase: cases/paper.yaml\n"
+                     << "set: {solver.t_end: 0.02, metrics.window: [0.01, 0.02]}\n"
+                     << "sweep:\n  - grid: {contact.damping: [200, 300]}\n"
+                     << "timeseries: " << series << "\n";
+    return p.string();
+  };
+  auto columns = [&] {
+    sql::Connection c(db(), sql::Open::read_only);
+    auto q = c.prepare("SELECT DISTINCT every || ' ' || columns_json FROM timeseries");
+    std::set<std::string> all;
+    while (q.step()) all.insert(q.text(0));
+    return all;
+  };
+  ASSERT_EQ(cyclo("run " + study("plain", "  - grid: {contact.damping: [200, 300]}\n") + " --db " + db()).code, 0);
+  const auto metrics = metric_rows(db());
+  EXPECT_EQ(count(db(), "SELECT COUNT(*) FROM timeseries"), 0);
+
+  Output o = cyclo("run " + with_series("out", "{every: 50, channels: [torque_out]}") + " --db " + db());
+  ASSERT_EQ(o.code, 0) << o.out;
+  EXPECT_NE(o.out.find("2 already stored (2 without this study's time series, run again to store it)"),
+            std::string::npos) << o.out;
+  EXPECT_EQ(columns(), (std::set<std::string>{"50 [\"t\",\"torque_out\"]"}));
+  EXPECT_EQ(metric_rows(db()), metrics);
+  // 2000 steps sampled every 50: rows at t = 0 and 40 more, 2 columns.
+  EXPECT_EQ(count(db(), "SELECT COUNT(*) FROM timeseries WHERE length(data) = 41 * 2 * 8"), 2);
+
+  o = cyclo("run " + with_series("out", "{every: 50, channels: [torque_out]}") + " --db " + db());
+  EXPECT_NE(o.out.find("nothing to run"), std::string::npos) << o.out;
+
+  // Another channel at the same sampling: both are kept.
+  o = cyclo("run " + with_series("in", "{every: 50, channels: [torque_in]}") + " --db " + db());
+  ASSERT_EQ(o.code, 0) << o.out;
+  EXPECT_EQ(columns(), (std::set<std::string>{"50 [\"t\",\"torque_in\",\"torque_out\"]"}));
+  EXPECT_NE(cyclo("run " + with_series("out", "{every: 50, channels: [torque_out]}") + " --db " + db())
+                .out.find("nothing to run"),
+            std::string::npos);
+  EXPECT_EQ(count(db(), "SELECT COUNT(*) FROM jobs"), 2);
+  EXPECT_EQ(metric_rows(db()), metrics);
+}
+
 TEST_F(Runner, BadInputIsRefusedBeforeAnyJobRuns) {
   struct Bad {
     std::string sweep, args, expect;
