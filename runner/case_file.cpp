@@ -423,15 +423,21 @@ int key_index(std::string_view key) {
   return it == keys.end() ? -1 : static_cast<int>(it - keys.begin());
 }
 
-void copy_key(const Case& from, Case& to, int k) {
-  const void* src = nullptr;
+KeyValue key_value(const Case& c, int k) {
+  KeyValue v;
   int i = 0;
-  for_each_key(from, [&](std::string_view, const auto& m) {
-    if (i++ == k) src = &m;
+  for_each_key(c, [&](std::string_view, const auto& m) {
+    using T = std::decay_t<decltype(m)>;
+    static_assert(std::is_trivially_copyable_v<T> && sizeof(T) <= sizeof v.bytes);
+    if (i++ == k) std::memcpy(v.bytes.data(), &m, sizeof(T));
   });
-  i = 0;
-  for_each_key(to, [&](std::string_view, auto& m) {
-    if (i++ == k) m = *static_cast<const std::decay_t<decltype(m)>*>(src);
+  return v;
+}
+
+void set_key(Case& c, int k, const KeyValue& v) {
+  int i = 0;
+  for_each_key(c, [&](std::string_view, auto& m) {
+    if (i++ == k) std::memcpy(&m, v.bytes.data(), sizeof m);
   });
 }
 

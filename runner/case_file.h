@@ -3,6 +3,7 @@
 // with a message that names its place, the key and what was expected.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <map>
 #include <optional>
@@ -114,8 +115,13 @@ namespace cyclo {
 
 // Keys by position in for_each_key order, for code that handles many cases quickly.
 int key_index(std::string_view key);  // -1 when unknown
-// Copies key k's value from one case to another.
-void copy_key(const Case& from, Case& to, int k);
+// One key's value on its own, without a whole case (a sweep holds one per value): the
+// member's bytes. Every case member is a number, an enum, a flag or a pair of numbers.
+struct KeyValue {
+  alignas(double) std::array<unsigned char, 16> bytes{};
+};
+KeyValue key_value(const Case& c, int k);
+void set_key(Case& c, int k, const KeyValue& v);
 // Sets a numeric key k (double, integer or optional number) to x; "" or what the key
 // expects when it is not numeric or x is not an integer for an integer key.
 std::string assign_number(Case& c, int k, double x);

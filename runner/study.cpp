@@ -107,7 +107,7 @@ class StudyParser {
           if (k == key_index(prob.key)) p_.add(o, fmt::format("{}: {}", prob.key, prob.message)), ok = false;
     std::vector<Assignment> out;
     if (ok)
-      for (const auto& [k, o] : keys) out.push_back(Assignment{k, b.value(), o});
+      for (const auto& [k, o] : keys) out.push_back(Assignment{k, key_value(b.value(), k), o});
     return out;
   }
 
@@ -119,18 +119,18 @@ class StudyParser {
 
   std::optional<Assignment> number(int key, const std::string& name, double x,
                                    const Origin& o) {
-    Assignment a{key, s_.base, o};
-    std::string expected = assign_number(a.holder, key, x);
+    Case c = s_.base;
+    std::string expected = assign_number(c, key, x);
     if (!expected.empty()) {
       p_.add(o, fmt::format("{}: expected {}", name, expected));
       return std::nullopt;
     }
-    for (const auto& prob : validate(a.holder))
+    for (const auto& prob : validate(c))
       if (prob.key == name) {
         p_.add(o, fmt::format("{}: {}", name, prob.message));
         return std::nullopt;
       }
-    return a;
+    return Assignment{key, key_value(c, key), o};
   }
 
   // The index of a swept key (its name in `name`), or -1 after reporting it.
@@ -334,7 +334,9 @@ class StudyParser {
         p_.add(o, fmt::format("{}: a stepped key needs a numeric value in center", name));
         continue;
       }
-      const std::optional<double> x0 = key_number(c->holder, k);
+      Case centre = s_.base;
+      set_key(centre, k, c->value);
+      const std::optional<double> x0 = key_number(centre, k);
       if (!x0) {
         p_.add(c->origin, fmt::format("{}: the centre of a stepped key must be a number, not null",
                                       name));
@@ -399,7 +401,7 @@ class StudyParser {
 };
 
 void apply(const std::vector<Assignment>& list, Case& c) {
-  for (const auto& a : list) copy_key(a.holder, c, a.key);
+  for (const auto& a : list) set_key(c, a.key, a.value);
 }
 
 // The assignments block b makes for its local job j (random blocks write into c directly).
@@ -410,12 +412,12 @@ void apply_block(const SweepBlock& b, long long j, Case& c) {
       for (size_t a = b.axes.size(); a-- > 0;) {
         const long long n = static_cast<long long>(b.axes[a].size());
         const auto& v = b.axes[a][static_cast<size_t>(j % n)];
-        copy_key(v.holder, c, v.key);
+        set_key(c, v.key, v.value);
         j /= n;
       }
       break;
     case SweepBlock::Kind::zip:
-      for (const auto& axis : b.axes) copy_key(axis[j].holder, c, axis[j].key);
+      for (const auto& axis : b.axes) set_key(c, axis[j].key, axis[j].value);
       break;
     case SweepBlock::Kind::list:
     case SweepBlock::Kind::centered:

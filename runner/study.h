@@ -33,11 +33,10 @@
 
 namespace cyclo {
 
-// One key set to one value by a sweep: the value lives in `holder` (a case whose key
-// `key` carries it), `origin` is where the value was written.
+// One key set to one value by a sweep; `origin` is where the value was written.
 struct Assignment {
   int key = -1;
-  Case holder;
+  KeyValue value;
   Origin origin;
 };
 

@@ -7,6 +7,7 @@
 //     physical core, clock drop with both busy), and -j 2 cannot beat what they give;
 //   - runner and database overhead: wall time of the study beyond its jobs' own time.
 #include <omp.h>
+#include <sys/resource.h>
 
 #include <algorithm>
 #include <chrono>
@@ -27,6 +28,12 @@ namespace fs = std::filesystem;
 namespace {
 
 using Clock = std::chrono::steady_clock;
+
+long peak_rss_mb() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return u.ru_maxrss / 1024;
+}
 
 double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
@@ -94,7 +101,21 @@ int main() {
     Job j;
     long long n = 0;
     while (seq.next(j)) ++n;
-    std::printf("expand: %lld jobs walked (validated, repeats removed) in %.2f s\n", n, seconds_since(t0));
+    std::printf("expand: %lld jobs walked (validated, repeats removed) in %.2f s, peak memory %ld MB\n", n,
+                seconds_since(t0), peak_rss_mb());
+  }
+  {
+    // One generator of 10^6 values: the values are held (one key's value and where it was
+    // written each), the jobs are not.
+    const auto t0 = Clock::now();
+    const Study s = load_study(
+        write_study(dir, "axis", "  - grid: {contact.damping: {linspace: [100, 500, 1000000]}}\n"));
+    JobSequence seq(s);
+    Job j;
+    long long n = 0;
+    while (seq.next(j)) ++n;
+    std::printf("expand: one axis of %lld values in %.2f s, peak memory %ld MB\n", n, seconds_since(t0),
+                peak_rss_mb());
   }
 
   const std::string four = write_study(dir, "four", "  - grid: {contact.damping: [200, 250, 300, 350]}\n");
