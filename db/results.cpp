@@ -416,13 +416,26 @@ std::map<std::string, JobState> ResultsDb::job_states(const std::vector<std::str
   return states;
 }
 
-void ResultsDb::store(const JobResult& r, const Provenance& p) {
+bool ResultsDb::store(const JobResult& r, const Provenance& p) {
   assert(r.status != JobStatus::pending);
   assert(r.columns.empty() || r.rows.size() % r.columns.size() == 0);
   sql::Connection& db = impl_->db;
   if (!impl_->store) impl_->store.emplace(db);
   StoreStatements& q = *impl_->store;
   sql::Transaction t(db);
+
+  if (r.series_only) {
+    auto same = db.prepare(
+        "SELECT COUNT(*) FROM jobs WHERE id = ?1 AND status = ?2 AND series_sha256 IS ?3");
+    same.bind(1, r.id).bind(2, status_name(r.status)).bind_text_or_null(3, r.series_sha256);
+    same.step();
+    if (same.integer(0) != 1) return false;
+    q.clear_series.bind(1, r.id).run();
+    if (!r.columns.empty())
+      q.series.bind(1, r.id).bind(2, r.every).bind(3, json_array(r.columns)).bind(4, r.rows).run();
+    t.commit();
+    return true;
+  }
 
   const std::string prov = provenance_id(p);
   q.provenance.bind(1, prov).bind(2, p.version).bind(3, p.commit).bind(4, p.dirty ? 1 : 0);
@@ -444,6 +457,7 @@ void ResultsDb::store(const JobResult& r, const Provenance& p) {
   if (!r.columns.empty())
     q.series.bind(1, r.id).bind(2, r.every).bind(3, json_array(r.columns)).bind(4, r.rows).run();
   t.commit();
+  return true;
 }
 
 void ResultsDb::add_metrics(const std::string& study, const std::vector<std::string>& names) {

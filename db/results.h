@@ -81,6 +81,9 @@ struct JobResult {
   int every = 0;
   std::vector<std::string> columns;
   std::vector<double> rows;  // row-major, columns.size() per row
+  // A finished job run again for its time series: only the series is stored, and only
+  // when the run gave the stored result (status and series hash).
+  bool series_only = false;
 };
 
 // A stored job's state, for resume and repro.
@@ -114,7 +117,8 @@ class ResultsDb {
   std::map<std::string, JobState> job_states(const std::vector<std::string>& ids);
   // Stores a finished job's result (replacing an earlier one, its metrics and series) and
   // its provenance: one BEGIN IMMEDIATE transaction. The job must have been put_study'd.
-  void store(const JobResult& result, const Provenance& provenance);
+  // False when a series_only result differs from the stored one (nothing is stored then).
+  bool store(const JobResult& result, const Provenance& provenance);
   // Adds to a stored study's metric names those of `names` it lacks (a newer cyclo records
   // more), and the columns to its view. Runs inside the caller's transaction, if any.
   void add_metrics(const std::string& study, const std::vector<std::string>& names);

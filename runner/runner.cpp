@@ -10,7 +10,9 @@
 #include <csignal>
 #include <deque>
 #include <fmt/format.h>
+#include <map>
 #include <mutex>
+#include <numeric>
 #include <thread>
 
 #include "engine/simulate.h"
@@ -34,27 +36,50 @@ extern "C" void on_interrupt(int sig) {
 struct Todo {
   std::string id;
   Case value;
-  TimeseriesRequest series;
+  std::optional<TimeseriesRequest> series;  // when not the study's own request
+  bool series_only = false;                 // a finished job run again for its time series
 };
 
-// The time series to store when a finished job runs again for this study's request, or
-// nullopt when its stored series already holds what the study asks for (a job computed for
-// another study may have none, or others). With the same sampling the stored channels are
-// kept beside the new ones, so that two studies sharing jobs do not undo each other.
-std::optional<TimeseriesRequest> series_to_store(const JobState& s, const TimeseriesRequest& want,
-                                                 const Case& c) {
-  if (want.every == 0) return std::nullopt;
-  const std::vector<std::string> asked = want.channels.empty() ? channel_names(c) : want.channels;
-  const auto& have = s.series_columns;
-  if (s.series_every == want.every && std::all_of(asked.begin(), asked.end(), [&](const auto& n) {
-        return std::find(have.begin(), have.end(), n) != have.end();
-      }))
-    return std::nullopt;
-  TimeseriesRequest r = want;
-  if (s.series_every == want.every && !want.channels.empty())
-    for (const auto& n : have)
-      if (n != "t" && std::find(r.channels.begin(), r.channels.end(), n) == r.channels.end())
-        r.channels.push_back(n);
+// Channel names per (sleeves, pins): a resumed study asks for them once per finished job.
+class ChannelNames {
+ public:
+  const std::vector<std::string>& of(const Case& c) {
+    auto& names = cache_[{c.gearbox.sleeves, c.gearbox.output.pins}];
+    if (names.empty()) names = channel_names(c);
+    return names;
+  }
+
+ private:
+  std::map<std::pair<int, int>, std::vector<std::string>> cache_;
+};
+
+bool has(const std::vector<std::string>& list, const std::string& name) {
+  return std::find(list.begin(), list.end(), name) != list.end();
+}
+
+// The time series is not part of a job's identity, and the database keeps one per job, so
+// jobs shared by studies share it. A stored series serves a request when it is at least as
+// fine (its `every` divides the request's) and holds the channels asked for that the job
+// records (a study sweeping the sleeve count asks for sleeves some jobs lack).
+bool serves(const JobState& stored, const TimeseriesRequest& want, const std::vector<std::string>& names) {
+  if (want.every == 0) return true;
+  if (stored.series_every == 0 || want.every % stored.series_every != 0) return false;
+  const auto& asked = want.channels.empty() ? names : want.channels;
+  return std::all_of(asked.begin(), asked.end(), [&](const std::string& n) {
+    return !has(names, n) || has(stored.series_columns, n);
+  });
+}
+
+// What a finished job running again stores: the stored series and the request together
+// (the finer sampling of the two, their channels), so that no study's series is lost.
+TimeseriesRequest joined(const JobState& stored, const TimeseriesRequest& want) {
+  if (stored.series_every == 0) return want;
+  TimeseriesRequest r;
+  r.every = want.every == 0 ? stored.series_every : std::gcd(stored.series_every, want.every);
+  if (want.every != 0 && want.channels.empty()) return r;  // every channel
+  r.channels = want.channels;
+  for (const auto& n : stored.series_columns)
+    if (n != "t" && !has(r.channels, n)) r.channels.push_back(n);
   return r;
 }
 
@@ -93,7 +118,11 @@ class Writer {
       queue_.pop_front();
       lock.unlock();
       try {
-        if (!error_) db_.store(r, provenance_);
+        if (!error_ && !db_.store(r, provenance_))
+          spdlog::warn("job {}: run again for its time series, it gave other results than the "
+                       "stored ones (another cyclo commit?): series not stored; --rerun-stale "
+                       "recomputes the job",
+                       r.id.substr(0, 16));
       } catch (...) {
         error_ = std::current_exception();
       }
@@ -158,21 +187,25 @@ RunSummary run_study(const Study& study, ResultsDb& db, const RunOptions& option
   for (const auto& l : links) ids.push_back(l.id);
   const auto states = db.job_states(ids);
   std::vector<Todo> todo;
+  ChannelNames names;
   for (auto& t : all) {
     auto it = states.find(t.id);
     const JobStatus s = it == states.end() ? JobStatus::pending : it->second.status;
     const bool result = s == JobStatus::done || s == JobStatus::diverged;
     const bool stale = result && it->second.commit != commit;
-    std::optional<TimeseriesRequest> series;
-    if (result) series = series_to_store(it->second, study.timeseries, t.value);
     sum.already += result;
     sum.stale += stale;
-    sum.series_missing += series.has_value();
     sum.failed_before += s == JobStatus::failed && !options.retry_failed;
-    if (series) t.series = std::move(*series);
-    if (s == JobStatus::pending || (s == JobStatus::failed && options.retry_failed) ||
-        (stale && options.rerun_stale) || series)
-      todo.push_back(std::move(t));
+    if (result) {
+      const bool rerun = stale && options.rerun_stale;
+      t.series_only = !rerun && !serves(it->second, study.timeseries, names.of(t.value));
+      sum.series_missing += t.series_only;
+      if (!rerun && !t.series_only) continue;
+      t.series = joined(it->second, study.timeseries);
+    } else if (s == JobStatus::failed && !options.retry_failed) {
+      continue;
+    }
+    todo.push_back(std::move(t));
   }
   sum.to_run = static_cast<long long>(todo.size());
   if (options.rerun_stale) sum.already -= sum.stale;
@@ -196,8 +229,9 @@ RunSummary run_study(const Study& study, ResultsDb& db, const RunOptions& option
       const size_t i = next++;
       if (i >= todo.size() || g_interrupted) break;
       std::optional<JobResult> r =
-          execute_job(todo[i].id, todo[i].value, todo[i].series, control);
+          execute_job(todo[i].id, todo[i].value, todo[i].series.value_or(study.timeseries), control);
       if (!r) break;  // abandoned after Ctrl-C
+      r->series_only = todo[i].series_only;
       (r->status == JobStatus::done ? done : r->status == JobStatus::diverged ? diverged : failed)++;
       if (r->status == JobStatus::failed)
         spdlog::warn("job {} failed: {}", r->id.substr(0, 16), r->failure_reason);

@@ -78,6 +78,27 @@ class Runner : public ::testing::Test {
     q.step();
     return q.integer(0);
   }
+  // The study "name" over two damping values, storing the time series `request`.
+  std::string with_series(const std::string& name, const std::string& request) {
+    const fs::path p = dir_ / (name + ".yaml");
+    std::ofstream(p) << "study: " << name << "\ncase: cases/paper.yaml\n"
+                     << "set: {solver.t_end: 0.02, metrics.window: [0.01, 0.02]}\n"
+                     << "sweep:\n  - grid: {contact.damping: [200, 300]}\n"
+                     << "timeseries: " << request << "\n";
+    return p.string();
+  }
+  // The distinct "every columns" of the stored time series.
+  std::set<std::string> series() {
+    sql::Connection c(db(), sql::Open::read_only);
+    auto q = c.prepare("SELECT DISTINCT every || ' ' || columns_json FROM timeseries");
+    std::set<std::string> all;
+    while (q.step()) all.insert(q.text(0));
+    return all;
+  }
+  void exec(const std::string& statement) {
+    sql::Connection c(db(), sql::Open::read_write);
+    c.exec(statement);
+  }
   fs::path dir_;
 };
 
@@ -185,21 +206,6 @@ TEST_F(Runner, SameCaseInTwoStudiesIsOneJob) {
 // asks for one runs the job again to store it (same metrics, bit for bit), keeping the
 // channels stored before when the sampling is the same.
 TEST_F(Runner, AStudyGetsTheTimeSeriesItAsksForOfJobsSharedWithAnother) {
-  auto with_series = [&](const std::string& name, const std::string& series) {
-    const fs::path p = dir_ / (name + ".yaml");
-    std::ofstream(p) << "study: " << name << "\ncase: cases/paper.yaml\n"
-                     << "set: {solver.t_end: 0.02, metrics.window: [0.01, 0.02]}\n"
-                     << "sweep:\n  - grid: {contact.damping: [200, 300]}\n"
-                     << "timeseries: " << series << "\n";
-    return p.string();
-  };
-  auto columns = [&] {
-    sql::Connection c(db(), sql::Open::read_only);
-    auto q = c.prepare("SELECT DISTINCT every || ' ' || columns_json FROM timeseries");
-    std::set<std::string> all;
-    while (q.step()) all.insert(q.text(0));
-    return all;
-  };
   ASSERT_EQ(cyclo("run " + study("plain", "  - grid: {contact.damping: [200, 300]}\n") + " --db " + db()).code, 0);
   const auto metrics = metric_rows(db());
   EXPECT_EQ(count(db(), "SELECT COUNT(*) FROM timeseries"), 0);
@@ -208,7 +214,7 @@ TEST_F(Runner, AStudyGetsTheTimeSeriesItAsksForOfJobsSharedWithAnother) {
   ASSERT_EQ(o.code, 0) << o.out;
   EXPECT_NE(o.out.find("2 already stored (2 without this study's time series, run again to store it)"),
             std::string::npos) << o.out;
-  EXPECT_EQ(columns(), (std::set<std::string>{"50 [\"t\",\"torque_out\"]"}));
+  EXPECT_EQ(series(), (std::set<std::string>{"50 [\"t\",\"torque_out\"]"}));
   EXPECT_EQ(metric_rows(db()), metrics);
   // 2000 steps sampled every 50: rows at t = 0 and 40 more, 2 columns.
   EXPECT_EQ(count(db(), "SELECT COUNT(*) FROM timeseries WHERE length(data) = 41 * 2 * 8"), 2);
@@ -219,12 +225,67 @@ TEST_F(Runner, AStudyGetsTheTimeSeriesItAsksForOfJobsSharedWithAnother) {
   // Another channel at the same sampling: both are kept.
   o = cyclo("run " + with_series("in", "{every: 50, channels: [torque_in]}") + " --db " + db());
   ASSERT_EQ(o.code, 0) << o.out;
-  EXPECT_EQ(columns(), (std::set<std::string>{"50 [\"t\",\"torque_in\",\"torque_out\"]"}));
+  EXPECT_EQ(series(), (std::set<std::string>{"50 [\"t\",\"torque_in\",\"torque_out\"]"}));
   EXPECT_NE(cyclo("run " + with_series("out", "{every: 50, channels: [torque_out]}") + " --db " + db())
                 .out.find("nothing to run"),
             std::string::npos);
   EXPECT_EQ(count(db(), "SELECT COUNT(*) FROM jobs"), 2);
   EXPECT_EQ(metric_rows(db()), metrics);
+}
+
+// Two samplings meet at the finer one (their gcd), which serves both: neither study runs
+// again after that, and neither loses its channel.
+TEST_F(Runner, TwoSamplingsOfSharedJobsMeetAtTheFinerOne) {
+  ASSERT_EQ(cyclo("run " + with_series("a", "{every: 100, channels: [torque_out]}") + " --db " + db()).code, 0);
+  ASSERT_EQ(cyclo("run " + with_series("b", "{every: 40, channels: [torque_in]}") + " --db " + db()).code, 0);
+  EXPECT_EQ(series(), (std::set<std::string>{"20 [\"t\",\"torque_in\",\"torque_out\"]"}));
+  for (const auto& [name, request] : {std::pair{"a", "{every: 100, channels: [torque_out]}"},
+                                      std::pair{"b", "{every: 40, channels: [torque_in]}"}}) {
+    const Output o = cyclo("run " + with_series(name, request) + " --db " + db());
+    EXPECT_NE(o.out.find("nothing to run"), std::string::npos) << name << ": " << o.out;
+  }
+}
+
+// A run for the time series alone never touches the stored result: when it gives other
+// bits (here: a stored series hash that no run gives) it stores nothing and says so; a
+// --rerun-stale run keeps the channels stored before.
+TEST_F(Runner, ARunForTheTimeSeriesNeverReplacesTheStoredResult) {
+  ASSERT_EQ(cyclo("run " + study("plain", "  - grid: {contact.damping: [200, 300]}\n") + " --db " + db()).code, 0);
+  exec("UPDATE jobs SET series_sha256 = 'another'");
+  const auto metrics = metric_rows(db());
+  Output o = cyclo("run " + with_series("out", "{every: 50, channels: [torque_out]}") + " --db " + db());
+  ASSERT_EQ(o.code, 0) << o.out;
+  EXPECT_NE(o.out.find("gave other results than the stored ones"), std::string::npos) << o.out;
+  EXPECT_EQ(count(db(), "SELECT COUNT(*) FROM timeseries"), 0);
+  EXPECT_EQ(count(db(), "SELECT COUNT(*) FROM jobs WHERE series_sha256 = 'another'"), 2);
+  EXPECT_EQ(metric_rows(db()), metrics);
+
+  exec("UPDATE jobs SET series_sha256 = NULL");  // recomputed below
+  exec("UPDATE provenance SET git_commit = 'an-older-commit'");
+  o = cyclo("run " + with_series("out", "{every: 50, channels: [torque_out]}") + " --db " + db() +
+            " --rerun-stale");
+  ASSERT_EQ(o.code, 0) << o.out;
+  EXPECT_EQ(series(), (std::set<std::string>{"50 [\"t\",\"torque_out\"]"}));
+  exec("UPDATE provenance SET git_commit = 'an-older-commit'");
+  o = cyclo("run " + study("plain", "  - grid: {contact.damping: [200, 300]}\n") + " --db " + db() +
+            " --rerun-stale");
+  ASSERT_EQ(o.code, 0) << o.out;
+  EXPECT_EQ(series(), (std::set<std::string>{"50 [\"t\",\"torque_out\"]"}));
+  EXPECT_EQ(metric_rows(db()), metrics);
+}
+
+// A study sweeping the sleeve count asks for a sleeve that some jobs do not have: those
+// jobs are served by what they record, not run again at every run.
+TEST_F(Runner, AChannelAJobDoesNotRecordIsNotAskedOfIt) {
+  const fs::path p = dir_ / "sleeves.yaml";
+  std::ofstream(p) << "study: sleeves\ncase: cases/paper.yaml\n"
+                   << "set: {solver.t_end: 0.02, metrics.window: [0.01, 0.02]}\n"
+                   << "sweep:\n  - grid: {gearbox.sleeves: [16, 20]}\n"
+                   << "timeseries: {every: 50, channels: [torque_out, force_ext_20]}\n";
+  Output o = cyclo("run " + p.string() + " --db " + db());
+  ASSERT_EQ(o.code, 0) << o.out;
+  o = cyclo("run " + p.string() + " --db " + db());
+  EXPECT_NE(o.out.find("nothing to run"), std::string::npos) << o.out;
 }
 
 TEST_F(Runner, BadInputIsRefusedBeforeAnyJobRuns) {
