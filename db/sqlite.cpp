@@ -12,11 +12,15 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// `path` as a file: URI, every byte but unreserved ones and '/' percent-encoded (RFC 3986),
-// so that '?', '#' or '%' in a file name stay part of the name.
+// `path` as a file:// URI of its absolute, lexically normal form (so that a leading "//"
+// never reads as an authority), every byte but unreserved ones and '/' percent-encoded
+// (RFC 3986), so that '?', '#', '%', spaces or non-ASCII bytes stay part of the name.
 std::string file_uri(const std::string& path) {
-  std::string uri = "file:";
-  for (unsigned char ch : path) {
+  std::error_code ec;
+  const fs::path abs = fs::absolute(path, ec);
+  if (ec) throw Error(fmt::format("{}: cannot make the path absolute: {}", path, ec.message()));
+  std::string uri = "file://";
+  for (unsigned char ch : abs.lexically_normal().string()) {
     if (std::isalnum(ch) || ch == '/' || ch == '-' || ch == '.' || ch == '_' || ch == '~')
       uri += static_cast<char>(ch);
     else
@@ -28,6 +32,17 @@ std::string file_uri(const std::string& path) {
 bool nonempty_file(const std::string& path) {
   std::error_code ec;
   return fs::is_regular_file(path, ec) && fs::file_size(path, ec) > 0;
+}
+
+// Error "cannot access FILE: WHY" unless FILE exists or plainly does not (which a reader
+// is told as such).
+void require_accessible(const std::string& file, Open mode) {
+  std::error_code ec;
+  static_cast<void>(fs::symlink_status(file, ec));
+  if (ec == std::errc::no_such_file_or_directory && mode != Open::create)
+    throw Error(fmt::format("{}: no such database file", file));
+  if (ec && ec != std::errc::no_such_file_or_directory)
+    throw Error(fmt::format("cannot access {}: {}", file, ec.message()));
 }
 
 }  // namespace
@@ -42,12 +57,17 @@ Connection::Connection(const std::string& path, Open mode) : path_(path) {
               : mode == Open::create  ? SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE
                                       : SQLITE_OPEN_READWRITE;
   std::string name = path;
+  // A file that cannot even be looked at (a directory on the way not searchable): say so,
+  // rather than as whatever the checks below or SQLite would make of it.
+  if (path != ":memory:") require_accessible(path, mode);
+  std::error_code shm_ec;
   // Even a reader of a WAL database creates PATH-shm beside it, which a read-only directory
   // forbids. With no -shm there, no connection has the file open; with no -wal content
   // either, the file alone holds every commit and is read as immutable (no locks, no -shm);
   // only a writer with more rights there, starting while it reads, would go unseen.
   if (mode == Open::read_only && path != ":memory:" && !directory_writable(path) &&
-      !fs::exists(path + "-shm")) {
+      !fs::exists(path + "-shm", shm_ec)) {
+    if (shm_ec) throw Error(fmt::format("cannot access {}-shm: {}", path, shm_ec.message()));
     if (nonempty_file(path + "-wal"))
       throw Error(fmt::format(
           "{0}: cannot create {0}-shm: the directory is read-only, and {0}-wal holds commits "

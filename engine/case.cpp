@@ -1,6 +1,7 @@
 #include "engine/case.h"
 
 #include <cmath>
+#include <numbers>
 #include <fmt/format.h>
 
 namespace cyclo {
@@ -106,8 +107,18 @@ std::vector<CaseProblem> validate(const Case& c) {
   const auto& p = c.profile;
   check.ge("profile.points", p.points, 3);
   check.le("profile.points", p.points, 10'000'000);
-  check.gt("profile.bisection_tol", p.bisection_tol, 0);
-  check.lt("profile.bisection_tol", p.bisection_tol, 1);
+  // Below 1e-15 halving t in [0, 2 pi] reaches adjacent doubles; above a quarter of the mean
+  // parameter spacing 2 pi / points, neighbouring points could coincide.
+  check.ge("profile.bisection_tol", p.bisection_tol, 1e-15);
+  if (p.points >= 3 && p.points <= 10'000'000) {
+    const double quarter = std::numbers::pi / (2.0 * p.points);
+    if (!(p.bisection_tol < quarter))
+      check.fail("profile.bisection_tol",
+                 fmt::format("must be less than pi / (2 profile.points) = {:.6g} (got {}): a "
+                             "quarter of the mean parameter spacing; a coarser tol would let "
+                             "neighbouring points coincide",
+                             quarter, p.bisection_tol));
+  }
   check.gt("profile.fd_step", p.fd_step, 0);
   check.le("profile.fd_step", p.fd_step, 3.14159);
 

@@ -148,6 +148,7 @@ class ArcTable {
     }
     while (0.5 * (b - a) >= tol) {
       const double mid = 0.5 * (a + b);
+      if (mid == a || mid == b) break;  // a and b adjacent doubles: no finer t exists
       const int j = std::clamp(static_cast<int>(mid / dt_), 0, cells - 1);
       (in_cell(j, mid, f(mid)) > rest ? b : a) = mid;
     }

@@ -8,8 +8,10 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <fmt/format.h>
 #include <iostream>
+#include <vector>
 
 #include "runner/build_info.h"
 #include "runner/commands.h"
@@ -71,7 +73,9 @@ CLI::Validator integer_in(long long lo, long long hi) {
       fmt::format("INT in [{} - {}]", lo, hi));
 }
 
-int run_cli(int argc, char** argv) {
+namespace {
+
+int run_cli_unguarded(int argc, char** argv) {
   CLI::App app{
       "cyclo: dynamics of cycloidal gearboxes.\n"
       "Simulates the multibody model of a cycloidal gearbox (Hertz-type contact on a\n"
@@ -92,6 +96,16 @@ int run_cli(int argc, char** argv) {
     c.setup(*sub, action);
   }
 
+  // `cyclo help [COMMAND]` is `cyclo [COMMAND] --help`.
+  std::vector<char*> help_args;
+  static char help_flag[] = "--help";
+  if (argc > 1 && std::string_view(argv[1]) == "help") {
+    help_args.push_back(argv[0]);
+    help_args.insert(help_args.end(), argv + 2, argv + argc);
+    help_args.push_back(help_flag);
+    argc = static_cast<int>(help_args.size());
+    argv = help_args.data();
+  }
   // A misspelt command would otherwise read as "A subcommand is required".
   if (argc > 1 && argv[1][0] != '-' &&
       std::none_of(std::begin(kCommands), std::end(kCommands),
@@ -119,18 +133,31 @@ int run_cli(int argc, char** argv) {
     return kExitBadInput;
   }
 
+  setup_logging(log_level);
+  const int code = action ? action() : kExitBadInput;
+  // What fmt::print wrote (summaries, reports) must have reached its destination.
+  if (std::fflush(stdout) != 0) {
+    std::cerr << "cyclo: error: standard output: cannot write: " << std::strerror(errno) << "\n";
+    return kExitBadInput;
+  }
+  return code;
+}
+
+}  // namespace
+
+// Nothing escapes as an abort: bad input and file system errors exit 2, anything else 1.
+int run_cli(int argc, char** argv) {
   try {
-    setup_logging(log_level);
-    const int code = action ? action() : kExitBadInput;
-    // What fmt::print wrote (summaries, reports) must have reached its destination.
-    if (std::fflush(stdout) != 0) {
-      std::cerr << "cyclo: error: standard output: cannot write: " << std::strerror(errno) << "\n";
-      return kExitBadInput;
-    }
-    return code;
+    return run_cli_unguarded(argc, argv);
   } catch (const InputError& e) {
     std::cerr << "cyclo: error: " << e.what() << "\n";
     return kExitBadInput;
+  } catch (const std::filesystem::filesystem_error& e) {
+    std::cerr << "cyclo: error: " << e.what() << "\n";
+    return kExitBadInput;
+  } catch (const std::exception& e) {
+    std::cerr << "cyclo: internal error: " << e.what() << " (please report)\n";
+    return 1;
   }
 }
 

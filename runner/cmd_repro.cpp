@@ -53,7 +53,8 @@ Outcomes run_golden_study(const std::string& study_file, const std::string& db_p
     if (r.interrupted) throw InputError("interrupted");
     now = load_outcomes(db, s.name);
   }
-  if (!tmp.empty()) std::filesystem::remove_all(tmp);
+  std::error_code ec;
+  if (!tmp.empty()) std::filesystem::remove_all(tmp, ec);  // a leftover in /tmp is harmless
   return now;
 }
 
@@ -66,7 +67,8 @@ void require_study(ResultsDb& db, const std::string& study) {
 }
 
 // An option's value: all of `text` a T that `ok` accepts (CLI11 would take -1 for an
-// unsigned seed as 2^64 - 1, and NaN as a tolerance that lets everything pass).
+// unsigned seed as 2^64 - 1, and NaN as a tolerance that lets everything pass); integers
+// that fit a long long use integer_in instead.
 template <class T, class Ok>
 CLI::Validator number_check(const char* expected, Ok ok) {
   return CLI::Validator(
@@ -142,7 +144,9 @@ void setup_repro(CLI::App& sub, Action& action) {
   auto a = std::make_shared<ReproArgs>();
   sub.add_option("--db", a->db, "Database whose jobs are re-run (or NEW with --against, or where --golden runs)");
   sub.add_option("--study", a->study, "Only the jobs of this study");
-  sub.add_option("--sample", a->sample, "Re-run only K jobs, picked reproducibly by --seed")->type_name("K");
+  sub.add_option("--sample", a->sample, "Re-run only K jobs, picked reproducibly by --seed")
+      ->type_name("K")
+      ->check(integer_in(1, 1LL << 62));
   const auto tolerance = number_check<double>(
       "a finite number >= 0", [](double x) { return std::isfinite(x) && x >= 0; });
   sub.add_option("--seed", a->seed, "Seed of --sample (default 0)")
@@ -155,7 +159,8 @@ void setup_repro(CLI::App& sub, Action& action) {
   sub.add_option("--against", a->against, "Compare --db with this database by job id; run nothing")->type_name("OLD");
   sub.add_option("--golden", a->golden, "Run the study named in this golden file and compare with it");
   sub.add_flag("--update", a->update, "With --golden: rewrite the golden file from the fresh run, printing what changed");
-  sub.add_option("-j,--jobs", a->threads, "Simulations at a time (default: the number of cores)");
+  sub.add_option("-j,--jobs", a->threads, "Simulations at a time (default: the number of cores)")
+      ->check(integer_in(1, 1024));
   sub.footer(
       "Re-runs stored jobs from their stored resolved cases (not today's YAML) and compares every\n"
       "metric and the series hash; by default they must be bit-identical (MODEL.md §9). Status,\n"

@@ -54,10 +54,17 @@ int run_run(RunArgs& a) {
   try {
     // A dry run writes nothing: a database that does not exist yet, or an empty file (which
     // a run takes as a new database), holds no jobs.
-    std::error_code ec;
-    const bool absent = o.dry_run && (!std::filesystem::exists(db_path, ec) ||
-                                      (std::filesystem::is_regular_file(db_path, ec) &&
-                                       std::filesystem::file_size(db_path, ec) == 0));
+    // Only a file that plainly does not exist counts as absent: one that cannot be looked at
+    // (a directory on the way not searchable) is an error.
+    bool absent = false;
+    if (o.dry_run) {
+      std::error_code ec;
+      const auto st = std::filesystem::status(db_path, ec);
+      if (ec && ec != std::errc::no_such_file_or_directory)
+        throw InputError(fmt::format("cannot access {}: {}", db_path, ec.message()));
+      absent = !std::filesystem::exists(st) ||
+               (std::filesystem::is_regular_file(st) && std::filesystem::file_size(db_path, ec) == 0 && !ec);
+    }
     ResultsDb db(absent ? ":memory:" : db_path, absent || !o.dry_run ? sql::Open::create : sql::Open::read_only);
     r = run_study(s, db, o);
   } catch (const sql::Error& e) {

@@ -291,7 +291,10 @@ Plan make_plan(const SlurmArgs& a) {
   p.db = absolute(!a.db.empty() ? a.db : !s.db_path.empty() ? s.db_path : "results.db");
   p.out_dir = !a.out_dir.empty() ? absolute(a.out_dir) : fs::path(p.db).parent_path().string();
   const std::string db_name = fs::path(p.db).filename().string();
-  if (db_name.empty() || fs::is_directory(p.db))
+  const fs::file_status db_status = fs::status(p.db, ec);
+  if (ec && ec != std::errc::no_such_file_or_directory)
+    throw InputError(fmt::format("cannot access {}: {}", p.db, ec.message()));
+  if (db_name.empty() || fs::is_directory(db_status))
     throw InputError(fmt::format("--db {}: a directory; expected the merged database's file", p.db));
   if (fs::path(p.db).parent_path() == fs::path(p.out_dir) && db_name.starts_with("results.shard-") &&
       db_name.find("-of-") != std::string::npos && db_name.ends_with(".db"))

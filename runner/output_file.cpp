@@ -39,23 +39,105 @@ void write_stdout(std::string_view text) {
 
 }  // namespace
 
+namespace {
+
+constexpr char kSqliteHeader[16] = {'S', 'Q', 'L', 'i', 't', 'e', ' ', 'f',
+                                    'o', 'r', 'm', 'a', 't', ' ', '3', '\0'};
+
+// Whether `file` is a regular file starting with the 16 bytes of the SQLite header.
+bool is_sqlite_database(const std::string& file) {
+  struct stat st;
+  if (::stat(file.c_str(), &st) != 0 || !S_ISREG(st.st_mode)) return false;
+  const int fd = ::open(file.c_str(), O_RDONLY | O_CLOEXEC | O_NOCTTY | O_NONBLOCK);
+  if (fd < 0) return false;
+  char head[sizeof kSqliteHeader];
+  size_t got = 0;
+  while (got < sizeof head) {
+    const ssize_t n = ::read(fd, head + got, sizeof head - got);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) break;
+    got += static_cast<size_t>(n);
+  }
+  ::close(fd);
+  return got == sizeof head && std::memcmp(head, kSqliteHeader, sizeof head) == 0;
+}
+
+// `path` with every symlink of its last component followed (a dangling one to the file it
+// names, which a write creates): the file a write to `path` means.
+fs::path resolve_target(const std::string& path) {
+  fs::path target = path;
+  for (int hops = 0; hops < 40; ++hops) {
+    std::error_code ec;
+    const fs::file_status st = fs::symlink_status(target, ec);
+    if (ec || !fs::is_symlink(st)) return target;
+    const fs::path link = fs::read_symlink(target, ec);
+    if (ec) throw InputError(fmt::format("{}: cannot read the link: {}", path, ec.message()));
+    target = link.is_absolute() ? link : target.parent_path() / link;
+  }
+  throw InputError(fmt::format("{}: cannot write the file: {}", path, std::strerror(ELOOP)));
+}
+
+// A FIFO or a device: written in place, as a shell's `>` would (never replaced).
+void write_in_place(const std::string& path, std::string_view text) {
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CLOEXEC | O_NOCTTY);
+  if (fd < 0) throw InputError(fmt::format("{}: cannot write the file: {}", path, std::strerror(errno)));
+  int err = write_all(fd, text) ? 0 : errno;
+  if (::close(fd) != 0 && !err) err = errno;
+  if (err) throw InputError(fmt::format("{}: cannot write the file: {}", path, std::strerror(err)));
+}
+
+}  // namespace
+
 void write_output(const std::string& path, std::string_view text) {
   if (path.empty() || path == "-") return write_stdout(text);
-  std::error_code ec;
-  if (fs::is_directory(path, ec) || path.ends_with('/'))
+  if (path.ends_with('/'))
     throw InputError(fmt::format("{}: a directory, expected the path of a file to write", path));
-  // mkstemp: a name no one else uses (never a user's own PATH.tmp), in the same directory
-  // so that the rename is atomic.
-  std::string tmp = path + ".XXXXXX";
+  struct stat st;
+  const bool exists = ::stat(path.c_str(), &st) == 0;  // through any symlinks
+  if (!exists && errno != ENOENT)
+    throw InputError(fmt::format("cannot access {}: {}", path, std::strerror(errno)));
+  if (exists && S_ISDIR(st.st_mode))
+    throw InputError(fmt::format("{}: a directory, expected the path of a file to write", path));
+  // A FIFO or a device (/dev/null, /dev/stdout on a terminal or pipe) is opened by its own
+  // name: magic links such as /proc/self/fd/1 name no path to resolve.
+  if (exists && (S_ISFIFO(st.st_mode) || S_ISCHR(st.st_mode)))
+    return write_in_place(path, text);
+  if (exists && !S_ISREG(st.st_mode))
+    throw InputError(fmt::format(
+        "{}: not a regular file, FIFO or character device; name a file to write", path));
+  // The file meant, symlinks followed: the temporary file goes beside it, and the link stays.
+  std::string target;
+  if (exists) {
+    std::error_code ec;
+    target = fs::canonical(path, ec).string();
+    if (ec) throw InputError(fmt::format("cannot access {}: {}", path, ec.message()));
+  } else {
+    target = resolve_target(path).string();
+  }
+  // No command writes over a database (nor over the -wal or -shm file beside one).
+  for (const char* suffix : {"", "-wal", "-shm"}) {
+    const std::string_view sv(suffix);
+    if (!target.ends_with(sv)) continue;
+    const std::string db = target.substr(0, target.size() - sv.size());
+    if (!db.empty() && is_sqlite_database(db))
+      throw InputError(fmt::format(
+          "{} is a SQLite database{}; cyclo never writes over one", sv.empty() ? path : db,
+          sv.empty() ? "" : fmt::format(" ({} is its {} file)", path, sv.substr(1))));
+  }
+  // mkstemp: a name no one else uses (never a user's own PATH.tmp), in the target's
+  // directory so that the rename is atomic.
+  std::string tmp = target + ".XXXXXX";
   const int fd = mkstemp(tmp.data());
   if (fd < 0) throw InputError(fmt::format("{}: cannot write the file: {}", path, std::strerror(errno)));
   const mode_t mask = umask(0);
   umask(mask);
-  // mkstemp creates it 0600; the file should have the mode any new file gets.
-  int err = fchmod(fd, 0666 & ~mask) != 0 || !write_all(fd, text) ? errno : 0;
+  // mkstemp creates it 0600; the file keeps the mode it had, or gets the one any new file gets.
+  const mode_t mode = exists ? st.st_mode & 07777 : 0666 & ~mask;
+  int err = fchmod(fd, mode) != 0 || !write_all(fd, text) ? errno : 0;
   if (::close(fd) != 0 && !err) err = errno;
+  std::error_code ec;
   if (!err) {
-    fs::rename(tmp, path, ec);
+    fs::rename(tmp, target, ec);
     if (!ec) return;
   }
   const std::string why = err ? std::strerror(err) : ec.message();

@@ -146,6 +146,29 @@ TEST(CaseErrors, OutOfRangeValuesAreRefusedAtTheirLine) {
   }
 }
 
+// bisection_tol: at least 1e-15 (finer halving stalls at adjacent doubles) and below a
+// quarter of the mean parameter spacing, pi / (2 points), so that neighbours never coincide.
+TEST(CaseErrors, BisectionToleranceIsBoundedByThePointSpacing) {
+  EXPECT_NE(error_of("profile:\n  bisection_tol: 0.5\n")
+                .find("case.yaml:2:18: profile.bisection_tol: must be less than pi / (2 "
+                      "profile.points) = 0.000392699 (got 0.5)"),
+            std::string::npos)
+      << error_of("profile:\n  bisection_tol: 0.5\n");
+  EXPECT_NE(error_of("profile:\n  bisection_tol: 1e-3\n").find("neighbouring points coincide"),
+            std::string::npos);
+  EXPECT_NE(error_of("profile:\n  bisection_tol: 1e-300\n")
+                .find("profile.bisection_tol: must be at least 1e-15"),
+            std::string::npos);
+  EXPECT_NE(error_of("profile: {points: 100000, bisection_tol: 1e-4}")
+                .find("pi / (2 profile.points) = 1.5708e-05"),
+            std::string::npos);
+  EXPECT_EQ(error_of("profile: {bisection_tol: 3.9e-4}"), "");
+  EXPECT_EQ(error_of("profile: {bisection_tol: 1e-15}"), "");
+  EXPECT_NE(error_of("{}", {"profile.bisection_tol=0.5"})
+                .find("--set profile.bisection_tol=0.5: profile.bisection_tol: must be less than"),
+            std::string::npos);
+}
+
 TEST(CaseErrors, SetArgumentsAreNamedInMessages) {
   EXPECT_NE(error_of("{}", {"profile.points=-1"})
                 .find("--set profile.points=-1: profile.points: must be at least 3"),

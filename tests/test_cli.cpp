@@ -33,6 +33,35 @@ TEST(Cli, HelpListsEveryCommand) {
     EXPECT_NE(o.out.find(c), std::string::npos) << c;
 }
 
+// `cyclo help` is `cyclo --help`; `cyclo help COMMAND` is `cyclo COMMAND --help`.
+TEST(Cli, HelpIsACommandToo) {
+  const Output all = run_cyclo("--help");
+  Output o = run_cyclo("help");
+  EXPECT_EQ(o.code, 0) << o.out;
+  EXPECT_EQ(o.out, all.out);
+  o = run_cyclo("help run");
+  EXPECT_EQ(o.code, 0) << o.out;
+  EXPECT_EQ(o.out, run_cyclo("run --help").out);
+  EXPECT_NE(o.out.find("--dry-run"), std::string::npos) << o.out;
+}
+
+// A bisection tolerance coarser than a quarter of the mean parameter spacing would let
+// neighbouring points coincide; one below 1e-15 would never finish.
+TEST(Cli, ProfileRefusesABisectionToleranceOutOfItsBounds) {
+  const std::string paper = std::string(CYCLO_SOURCE_DIR) + "/studies/cases/paper.yaml";
+  Output o = run_cyclo("profile " + paper + " --set profile.bisection_tol=0.5 -o /dev/null");
+  EXPECT_EQ(o.code, 2) << o.out;
+  EXPECT_NE(o.out.find("profile.bisection_tol: must be less than pi / (2 profile.points) = "
+                       "0.000392699 (got 0.5)"),
+            std::string::npos)
+      << o.out;
+  o = run_cyclo("profile " + paper + " --set profile.bisection_tol=1e-300 -o /dev/null");
+  EXPECT_EQ(o.code, 2) << o.out;
+  EXPECT_NE(o.out.find("profile.bisection_tol: must be at least 1e-15"), std::string::npos) << o.out;
+  o = run_cyclo("profile " + paper + " --set profile.bisection_tol=1e-15 -o /dev/null");
+  EXPECT_EQ(o.code, 0) << o.out;
+}
+
 TEST(Cli, BadCommandOrOptionIsExit2WithUsage) {
   Output o = run_cyclo("frobnicate");
   EXPECT_EQ(o.code, 2);
@@ -70,6 +99,11 @@ TEST(Cli, OutOfRangeCountsAreRefusedWithTheRange) {
       {"slurm " + demo + " --cpus-per-task 0", "--cpus-per-task: expected an integer from 1 to 1024"},
       {"slurm " + demo + " --jobs-per-task -2", "--jobs-per-task: expected an integer from 1"},
       {"slurm " + demo + " --db /tmp/", "--db /tmp/: a directory; expected the merged database's file"},
+      {"repro --db x.db -j -3", "--jobs: expected an integer from 1 to 1024, got '-3'"},
+      {"repro --db x.db -j 0", "--jobs: expected an integer from 1 to 1024, got '0'"},
+      {"repro --db x.db --sample -2", "--sample: expected an integer from 1 to"},
+      {"repro --db x.db --sample 0", "--sample: expected an integer from 1 to"},
+      {"repro --db x.db --sample 2.5", "--sample: expected an integer from 1 to"},
   };
   for (const auto& c : cases) {
     const Output o = run_cyclo(c.args);

@@ -2,6 +2,7 @@
 // a stored time series by a prefix of its job id, and bad input as exit 2.
 #include <fmt/format.h>
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
@@ -170,8 +171,9 @@ TEST(Export, BadInputIsExit2AndLeavesFilesAlone) {
   EXPECT_NE(error_of({"--db", db, "--study", "nope"}).find("no study 'nope' (studies: h-sens)"),
             std::string::npos);
   EXPECT_NE(error_of({"--db", db}).find("give --study"), std::string::npos);
-  EXPECT_THROW(cyclo_export({"--db", dir.file("missing.db"), "--study", "h-sens"}),
-               CLI::ParseError);
+  EXPECT_NE(error_of({"--db", dir.file("missing.db"), "--study", "h-sens"})
+                .find("missing.db: no such database file"),
+            std::string::npos);
   const std::string text = dir.file("notes.txt");
   std::ofstream(text) << "precious notes\n";
   EXPECT_NE(error_of({"--db", text, "--study", "h-sens"}).find("not a SQLite database"),
@@ -260,6 +262,146 @@ TEST(Export, AFailedWriteIsAnErrorAndLeavesNoTemporaryFile) {
   EXPECT_EQ(after, before);
   EXPECT_EQ(file_bytes(dir.file("out.csv.tmp")), "the user's own file\n");
   EXPECT_TRUE(file_bytes(dir.file("out.csv")).starts_with("idx,job,status,"));
+}
+
+const std::string kPaperCase = std::string(CYCLO_SOURCE_DIR) + "/studies/cases/paper.yaml";
+const std::string kSmallStudy = std::string(CYCLO_SOURCE_DIR) + "/studies/slurm_small.yaml";
+
+// No command writes an output over a SQLite database (known by its header), nor over the
+// -wal or -shm beside one; other files are written as before.
+TEST(Export, NoCommandWritesOverADatabase) {
+  TempDir dir;
+  const std::string db = make_database(dir);
+  const std::string before = file_bytes(db);
+  const std::string victim = dir.file("victim.db");
+  fs::copy_file(db, victim);
+  struct Attempt {
+    std::string args, named;
+  } attempts[] = {
+      {"profile " + kPaperCase + " -o " + victim, victim},
+      {"slurm " + kSmallStudy + " --db " + victim + " -o " + victim, victim},
+      {"export --db " + db + " --study h-sens -o " + victim, victim},
+      {"profile " + kPaperCase + " -o " + victim + "-wal", victim},
+      {"profile " + kPaperCase + " -o " + victim + "-shm", victim},
+  };
+  for (const auto& a : attempts) {
+    const test::Output o = test::run_cyclo(a.args);
+    EXPECT_EQ(o.code, 2) << a.args << ": " << o.out;
+    EXPECT_NE(o.out.find(a.named + " is a SQLite database"), std::string::npos) << o.out;
+    EXPECT_NE(o.out.find("cyclo never writes over one"), std::string::npos) << o.out;
+  }
+  EXPECT_EQ(file_bytes(victim), before);
+  EXPECT_FALSE(fs::exists(victim + "-wal"));
+  EXPECT_FALSE(fs::exists(victim + "-shm"));
+  // Through a symlink too.
+  fs::create_symlink(victim, dir.file("alias.csv"));
+  EXPECT_EQ(test::run_cyclo("profile " + kPaperCase + " -o " + dir.file("alias.csv")).code, 2);
+  EXPECT_EQ(file_bytes(victim), before);
+  // A file that only looks alike, or is too short for the header, is written.
+  for (const char* text : {"SQLite format 2", "SQLite format 3"}) {
+    std::ofstream(dir.file("other.csv")) << text;
+    EXPECT_EQ(test::run_cyclo("profile " + kPaperCase + " -o " + dir.file("other.csv")).code, 0);
+    EXPECT_TRUE(file_bytes(dir.file("other.csv")).starts_with("i,t,x,y,"));
+  }
+}
+
+// An existing output keeps what it is: a symlink stays a link (its target is written, a
+// dangling one's created), a FIFO or a device is written in place, a file keeps its mode.
+TEST(Export, AnOutputKeepsItsKindLinksAndMode) {
+  TempDir dir;
+  const std::string db = make_database(dir);
+  const std::string cyclo = std::string(CYCLO_EXE) + " export --db " + db + " --study h-sens";
+  fs::create_directory(dir.file("sub"));
+  std::ofstream(dir.file("sub/real.csv")) << "old\n";
+  fs::create_symlink("sub/real.csv", dir.file("link.csv"));
+  fs::create_symlink("sub/new.csv", dir.file("dangling.csv"));
+  for (const char* link : {"link.csv", "dangling.csv"}) {
+    const test::Output o = test::run_shell(cyclo + " -o " + dir.file(link));
+    EXPECT_EQ(o.code, 0) << o.out;
+    EXPECT_TRUE(fs::is_symlink(dir.file(link))) << link;
+  }
+  EXPECT_TRUE(file_bytes(dir.file("sub/real.csv")).starts_with("idx,job,status,"));
+  EXPECT_TRUE(file_bytes(dir.file("sub/new.csv")).starts_with("idx,job,status,"));
+  EXPECT_EQ(files_in(dir.file("sub")), (std::set<std::string>{"real.csv", "new.csv"}));
+
+  std::ofstream(dir.file("private.csv")) << "old\n";
+  fs::permissions(dir.file("private.csv"), fs::perms::owner_read | fs::perms::owner_write);
+  EXPECT_EQ(test::run_shell(cyclo + " -o " + dir.file("private.csv")).code, 0);
+  EXPECT_EQ(fs::status(dir.file("private.csv")).permissions(),
+            fs::perms::owner_read | fs::perms::owner_write);
+  EXPECT_TRUE(file_bytes(dir.file("private.csv")).starts_with("idx,job,status,"));
+
+  test::Output o = test::run_shell(cyclo + " -o /dev/null");
+  EXPECT_EQ(o.code, 0) << o.out;
+  EXPECT_TRUE(fs::is_character_file("/dev/null"));
+  o = test::run_shell(cyclo + " -o /dev/stdout | cat");  // a pipe, through /proc/self/fd/1
+  EXPECT_EQ(o.code, 0) << o.out;
+  EXPECT_TRUE(o.out.starts_with("idx,job,status,")) << o.out;
+
+  const std::string fifo = dir.file("fifo1");
+  ASSERT_EQ(mkfifo(fifo.c_str(), 0600), 0);
+  o = test::run_shell("cat " + fifo + " > " + dir.file("got.csv") + " & " + cyclo + " -o " +
+                      fifo + "; code=$?; wait; exit $code");
+  EXPECT_EQ(o.code, 0) << o.out;
+  EXPECT_TRUE(fs::is_fifo(fifo));
+  EXPECT_TRUE(file_bytes(dir.file("got.csv")).starts_with("idx,job,status,"));
+}
+
+bool can_act_as_nobody() {
+  return geteuid() == 0 && test::run_shell("runuser -u nobody -- true").code == 0;
+}
+
+// A database path that cannot be looked at (a directory on the way not searchable) is bad
+// input, exit 2, for every command: never an uncaught exception (abort, exit 134).
+TEST(Export, AnInaccessibleDatabasePathIsExit2) {
+  if (!can_act_as_nobody()) GTEST_SKIP() << "needs root and runuser to act as the user nobody";
+  TempDir dir;
+  fs::permissions(dir.file(""), fs::perms::others_exec, fs::perm_options::add);
+  const std::string priv = dir.file("priv");
+  fs::create_directory(priv);
+  fs::permissions(priv, fs::perms::owner_all);
+  fs::copy_file(make_database(dir), priv + "/x.db");
+  const std::string x = priv + "/x.db";
+  const std::string nobody = "runuser -u nobody -- " + std::string(CYCLO_EXE) + " ";
+  for (const std::string& args :
+       {"status --db " + x, "slurm " + kSmallStudy + " --db " + x,
+        "run --dry-run " + kSmallStudy + " --db " + x, "repro --db " + x,
+        "repro --db " + x + " --against " + x}) {
+    const test::Output o = test::run_shell(nobody + args);
+    EXPECT_EQ(o.code, 2) << args << ": " << o.out;
+    EXPECT_NE(o.out.find("cannot access " + x + ": Permission denied"), std::string::npos)
+        << args << ": " << o.out;
+  }
+  // (export's --db is checked by CLI11 as an existing file, in words of its own.)
+  EXPECT_EQ(test::run_shell(nobody + "export --db " + x + " --study h-sens").code, 2);
+  const test::Output o = test::run_shell(nobody + "profile " + kPaperCase + " -o " + priv + "/p.csv");
+  EXPECT_EQ(o.code, 2) << o.out;
+  EXPECT_NE(o.out.find("Permission denied"), std::string::npos) << o.out;
+}
+
+// A database in a read-only directory is read through a file:// URI of its absolute path:
+// a leading "//" or a name with '?', '#', '%', a space or non-ASCII bytes still names it.
+TEST(Export, AReadOnlyDatabaseIsFoundByAnyPathSpelling) {
+  const bool as_nobody = can_act_as_nobody();
+  if (geteuid() == 0 && !as_nobody)
+    GTEST_SKIP() << "root ignores a read-only directory; needs runuser to act as nobody";
+  TempDir dir;
+  fs::permissions(dir.file(""), fs::perms::others_exec, fs::perm_options::add);
+  const std::string ro = dir.file("r o?#%25\xc3\xa9");
+  fs::create_directory(ro);
+  fs::copy_file(make_database(dir), ro + "/r.db");
+  fs::permissions(ro, fs::perms::owner_read | fs::perms::owner_exec | fs::perms::group_read |
+                          fs::perms::group_exec | fs::perms::others_read | fs::perms::others_exec);
+  const std::string cyclo =
+      (as_nobody ? "runuser -u nobody -- " : "") + std::string(CYCLO_EXE) + " status --db ";
+  for (const std::string& db : {"/" + ro + "/r.db", "/" + ro + "//./r.db", ro + "/../" +
+                               fs::path(ro).filename().string() + "/r.db"}) {
+    const test::Output o = test::run_shell(cyclo + test::shell_quote(db));
+    EXPECT_EQ(o.code, 0) << db << ": " << o.out;
+    EXPECT_NE(o.out.find("h-sens"), std::string::npos) << db << ": " << o.out;
+  }
+  EXPECT_EQ(files_in(ro), std::set<std::string>{"r.db"});
+  fs::permissions(ro, fs::perms::owner_all, fs::perm_options::add);
 }
 
 }  // namespace

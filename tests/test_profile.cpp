@@ -334,7 +334,7 @@ TEST(Discretization, ArcLengthPaperSettingsSpread) {
 // largest speed, and a coarser tol leaves larger errors.
 TEST(Discretization, BisectionToleranceSetsThePrecisionAtEveryValue) {
   double previous = 0;
-  for (double tol : {1e-7, 1e-6, 1e-5, 1e-4, 1e-3}) {
+  for (double tol : {1e-7, 1e-6, 1e-5, 1e-4}) {
     ProfileOptions p = options(Discretization::arc_length, CurvatureMethod::analytic);
     p.bisection_tol = tol;
     const WheelProfile w = build(p);
@@ -345,6 +345,24 @@ TEST(Discretization, BisectionToleranceSetsThePrecisionAtEveryValue) {
     EXPECT_LE(worst, tol * speed_max + 4e-10) << tol;
     EXPECT_GT(worst, 3 * previous) << tol;  // a tenfold tol: several times the error
     previous = worst;
+  }
+}
+
+// The finest tol accepted, 1e-15, ends (halving stops at adjacent doubles) with distinct,
+// increasing t; the coarsest, just below a quarter of the spacing, too.
+TEST(Discretization, ExtremeBisectionTolerancesFinishWithDistinctPoints) {
+  for (double tol : {1e-15, 0.99 * pi / (2 * 4000)}) {
+    for (Discretization d : {Discretization::arc_length, Discretization::adaptive}) {
+      ProfileOptions p = options(d, CurvatureMethod::analytic);
+      p.bisection_tol = tol;
+      const WheelProfile w = build(p);
+      ASSERT_EQ(w.size(), 4000);
+      for (int i = 1; i < w.size(); ++i) ASSERT_GT(w.t[i], w.t[i - 1]) << tol << " " << i;
+      double worst = 0;
+      for (int i = 0; i < w.size() && d == Discretization::arc_length; ++i)
+        worst = std::max(worst, std::abs(w.s[i] - i * w.length / w.size()));
+      EXPECT_LE(worst, tol * speed_max + 4e-10) << tol;
+    }
   }
 }
 
