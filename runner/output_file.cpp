@@ -37,10 +37,6 @@ void write_stdout(std::string_view text) {
     throw InputError(fmt::format("standard output: cannot write: {}", std::strerror(errno)));
 }
 
-}  // namespace
-
-namespace {
-
 constexpr char kSqliteHeader[16] = {'S', 'Q', 'L', 'i', 't', 'e', ' ', 'f',
                                     'o', 'r', 'm', 'a', 't', ' ', '3', '\0'};
 
