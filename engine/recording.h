@@ -1,5 +1,5 @@
-// What a run records (MODEL.md §6-7): one row of doubles per step, and the metrics over the
-// steady-state window, accumulated from every step (never from decimated rows).
+// What a run records (MODEL.md §6-7): one row of doubles per step (the metrics over the
+// steady-state window are engine/metrics.h's).
 //
 // Design note. A step's row mixes two kinds of value: forces, torques, powers and
 // dissipation are the tableau's b-weighted average of its stage values (what the update
@@ -11,7 +11,6 @@
 #pragma once
 
 #include <Eigen/Core>
-#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -71,39 +70,6 @@ class Recorder {
   std::vector<double> pair_power_;       // (pairs) last step's dissipated power [W]
   std::vector<double> pair_dissipated_;  // (pairs) energy of the current contact [J]
   std::vector<char> pair_contact_;       // (pairs) in contact at the last row
-};
-
-// The metrics of metric_names() (engine/simulate.h), accumulated row by row.
-class MetricsAccumulator {
- public:
-  MetricsAccumulator(const Model& m, const Recorder& r);
-  // A row of a step of length h (0 for the row at t = 0) and the evaluation at its state.
-  void add(std::span<const double> row, double h, const Evaluation& at_end,
-           double constraint_violation);
-  std::vector<std::optional<double>> finish(bool converged, double end_time, long steps,
-                                            long rejected_steps) const;
-
- private:
-  // Weighted mean and variance (West's update), extremes and mean square.
-  struct Statistic {
-    double weight = 0.0, mean = 0.0, m2 = 0.0, square = 0.0;
-    double min = 0.0, max = 0.0;
-    void add(double w, double x);
-  };
-  const Model& m_;
-  const Recorder& r_;
-  double window_begin_, window_end_;
-  Statistic omega_in_, omega_out_, torque_out_, torque_in_, power_in_, power_out_, housing_;
-  int rows_ = 0;  // in the window
-  double peak_elastic_ = 0.0, peak_dissipated_ = 0.0, peak_force_ext_ = 0.0, peak_force_int_ = 0.0,
-         peak_penetration_ext_ = 0.0, peak_penetration_int_ = 0.0;
-  double stiffness_min_ = 0.0, stiffness_max_ = 0.0;
-  long contacts_ = 0, bounded_ = 0;
-  // Trapezoid integrals of the recorded powers over the window [J].
-  double work_in_ = 0.0, work_out_ = 0.0, dissipated_ = 0.0;
-  double last_t_ = 0.0, last_power_in_ = 0.0, last_power_out_ = 0.0, last_power_dissipated_ = 0.0;
-  double first_kinetic_ = 0.0, first_elastic_ = 0.0, last_kinetic_ = 0.0, last_elastic_ = 0.0;
-  double constraint_violation_ = 0.0;  // over the whole run
 };
 
 }  // namespace cyclo

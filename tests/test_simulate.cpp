@@ -12,6 +12,7 @@
 
 #include "engine/model.h"
 #include "engine/simulate.h"
+#include "engine/step.h"
 #include "engine/tableau.h"
 
 // Counts every allocation of the program, to show that a step allocates nothing.
@@ -330,37 +331,6 @@ TEST(Allocation, NoneInsideAStep) {
 }
 
 
-// simulate()'s loop for a fixed-step tableau, with the state in reach: stage 0 is the
-// evaluation at the step's start, the contact history follows the accepted states only.
-struct Stepper : OdeSystem {
-  explicit Stepper(const Model& model)
-      : m(model), history(m), ws(m), stages(2, Evaluation(m)), rk(m.initial_state.size()),
-        y(m.initial_state), y_new(y.size()) {
-    derivative(0, 0.0, y, rk.k[0]);
-    update_history(m, stages[0], history);
-  }
-  void derivative(int stage, double time, const Eigen::VectorXd& state,
-                  Eigen::VectorXd& dydt) override {
-    evaluate(m, history, time, state, ws, stages[stage], dydt);
-  }
-  void step() {
-    const double t_next = static_cast<double>(++steps) * m.options.solver.dt;
-    rk_step(*m.tableau, *this, t, t_next - t, y, y_new, rk);
-    y.swap(y_new);
-    t = t_next;
-    derivative(0, t, y, rk.k[0]);  // the new state's evaluation: the next step's stage 0
-  }
-  void accept() { update_history(m, stages[0], history); }
-  const Model& m;
-  ContactHistory history;
-  Workspace ws;
-  std::vector<Evaluation> stages;
-  RkWorkspace rk;
-  Eigen::VectorXd y, y_new;
-  double t = 0.0;
-  long steps = 0;
-};
-
 TEST(Simulate, WheelsTurnAtMinusInputOverLobes) {
   // MODEL.md §1: omega_wheel = omega_out = -omega_in/15. Instant start (moving rigidly at
   // 500 rpm), the wheels' angles over 10 ms after 10 ms of settling under the load.
@@ -372,7 +342,7 @@ TEST(Simulate, WheelsTurnAtMinusInputOverLobes) {
   control.every = 1;
   control.sink = &sink;
   simulate(*model, control);
-  Stepper s(*model);
+  State s(*model);
   const int nq = model->mechanism.coordinates();
   auto angles = [&] {
     return std::array<double, 3>{s.y[3 * Model::kWheel0 + 2], s.y[3 * (Model::kWheel0 + 1) + 2],
@@ -381,13 +351,12 @@ TEST(Simulate, WheelsTurnAtMinusInputOverLobes) {
   std::array<double, 3> begin{};
   double spin[2] = {0.0, 0.0};
   while (s.steps < 2000) {
-    s.step();
-    s.accept();
+    ASSERT_EQ(step(*model, s), StepOutcome::accepted);
     if (s.steps == 1000) begin = angles();
     if (s.steps > 1000)
       for (int w = 0; w < 2; ++w) spin[w] += s.y[nq + 3 * (Model::kWheel0 + w) + 2] / 1000;
   }
-  // The loop is simulate()'s: the same bits of the recorded angles.
+  // simulate() is a loop over step(): the same bits of the recorded angles.
   ASSERT_EQ(sink.rows.size(), 2001u);
   EXPECT_EQ(sink.rows.back()[1], s.y[3 * Model::kInput + 2]);
   EXPECT_EQ(sink.rows.back()[3], s.y[3 * Model::kOutput + 2]);
