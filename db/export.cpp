@@ -81,21 +81,17 @@ std::string export_study(ResultsDb& db, const std::string& study, TableFormat fo
   return format == TableFormat::csv ? to_csv(q) : to_json(q);
 }
 
-std::vector<std::string> jobs_with_prefix(ResultsDb& db, const std::string& prefix) {
-  auto q = db.connection().prepare(
-      "SELECT id FROM jobs WHERE substr(id, 1, length(?1)) = ?1 ORDER BY id");
-  q.bind(1, prefix);
-  std::vector<std::string> ids;
-  while (q.step()) ids.push_back(q.text(0));
-  return ids;
-}
-
 std::optional<std::string> export_timeseries(ResultsDb& db, const std::string& job) {
   sql::Connection& c = db.connection();
-  auto q = c.prepare("SELECT columns_json, data FROM timeseries WHERE job = ?");
+  auto q = c.prepare(
+      "SELECT t.columns_json, t.data FROM timeseries t JOIN jobs j ON j.id = t.job WHERE j.hash = ?");
   q.bind(1, job);
   if (!q.step()) return std::nullopt;
-  const std::vector<std::string> columns = json_strings(c, q.text(0));
+  std::vector<std::string> columns;
+  try {
+    columns = json_strings(q.text(0));
+  } catch (const std::invalid_argument&) {
+  }
   const std::string_view data = q.blob(1);
   // store() writes whole rows of columns.size() doubles; anything else was changed since.
   if (columns.empty() || data.size() % (sizeof(double) * columns.size()) != 0)

@@ -15,8 +15,6 @@ enum class TableFormat { csv, json };
 
 // The study's view (which must exist), one row per job in index order.
 std::string export_study(ResultsDb& db, const std::string& study, TableFormat format);
-// The ids of the jobs that start with `prefix`, sorted.
-std::vector<std::string> jobs_with_prefix(ResultsDb& db, const std::string& prefix);
 // A job's stored time series as CSV (its columns as header); nullopt when it has none,
 // sql::Error when its stored shape is damaged (no columns, or a partial row).
 std::optional<std::string> export_timeseries(ResultsDb& db, const std::string& job);

@@ -1,5 +1,4 @@
-// The little JSON the results database writes itself (it reads JSON back through SQLite's
-// json_each and json_extract).
+// The little JSON the results database writes and reads itself: arrays of strings.
 #pragma once
 
 #include <span>
@@ -9,15 +8,12 @@
 
 namespace cyclo {
 
-namespace sql {
-class Connection;
-}
-
 // A JSON string literal, with quotes and escapes.
 std::string json_quote(std::string_view text);
 // A JSON array of strings.
 std::string json_array(std::span<const std::string> items);
-// The strings of a JSON array (parsed by SQLite's json_each).
-std::vector<std::string> json_strings(sql::Connection& db, const std::string& json);
+// The strings of a JSON array of strings as json_array() writes them; throws
+// std::invalid_argument on anything else.
+std::vector<std::string> json_strings(std::string_view json);
 
 }  // namespace cyclo

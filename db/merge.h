@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "db/results.h"
+
 namespace cyclo {
 
 // Which state of a job id to keep when both are equally good but differ.
@@ -23,9 +25,10 @@ struct MergeSummary {
 // Merges `inputs`, in order, into `out` (created when missing): an earlier input counts as
 // existing for a later one. Everything is validated before anything is written, all in one
 // transaction: on a refusal (a study defined differently, a study index linked to two
-// jobs, two different results without `prefer`) nothing is written and a new `out` is
-// removed. Throws sql::Error for a file that is not a results database of this version.
+// jobs, two different results without `prefer`) nothing is written and no `out` is made.
+// Inputs of schema 1 are read as they are; a schema-1 `out` is refused (cyclo migrate).
+// Throws sql::Error naming the file at fault.
 MergeSummary merge_databases(const std::string& out, const std::vector<std::string>& inputs,
-                             Prefer prefer);
+                             Prefer prefer, const WriterDefinitions& writer);
 
 }  // namespace cyclo

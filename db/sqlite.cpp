@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <cctype>
+#include <cerrno>
 #include <filesystem>
 
 namespace cyclo::sql {
@@ -54,18 +55,18 @@ bool directory_writable(const std::string& path) {
 
 Connection::Connection(const std::string& path, Open mode) : path_(path) {
   int flags = mode == Open::read_only ? SQLITE_OPEN_READONLY
-              : mode == Open::create  ? SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE
-                                      : SQLITE_OPEN_READWRITE;
-  std::string name = path;
+              : mode == Open::read_write ? SQLITE_OPEN_READWRITE
+                                         : SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE;
+  std::string name = mode == Open::memory ? ":memory:" : path;
   // A file that cannot even be looked at (a directory on the way not searchable): say so,
   // rather than as whatever the checks below or SQLite would make of it.
-  if (path != ":memory:") require_accessible(path, mode);
+  if (mode != Open::memory) require_accessible(path, mode);
   std::error_code shm_ec;
   // Even a reader of a WAL database creates PATH-shm beside it, which a read-only directory
   // forbids. With no -shm there, no connection has the file open; with no -wal content
   // either, the file alone holds every commit and is read as immutable (no locks, no -shm);
   // only a writer with more rights there, starting while it reads, would go unseen.
-  if (mode == Open::read_only && path != ":memory:" && !directory_writable(path) &&
+  if (mode == Open::read_only && !directory_writable(path) &&
       !fs::exists(path + "-shm", shm_ec)) {
     if (shm_ec) throw Error(fmt::format("cannot access {}-shm: {}", path, shm_ec.message()));
     if (nonempty_file(path + "-wal"))
@@ -90,7 +91,13 @@ Connection::Connection(const std::string& path, Open mode) : path_(path) {
 Connection::~Connection() { sqlite3_close(db_); }
 
 void Connection::fail(std::string_view what) {
-  throw Error(fmt::format("{}: {}: {}", path_, what, sqlite3_errmsg(db_)));
+  const int code = sqlite3_extended_errcode(db_);
+  // SQLite reports some writes to a full disk as "disk I/O error".
+  const bool full = (code & 0xff) == SQLITE_FULL ||
+                    ((code & 0xff) == SQLITE_IOERR && sqlite3_system_errno(db_) == ENOSPC);
+  throw Error(fmt::format("{}: {}: {}", path_, what,
+                          full ? "disk full (no space left on the device)" : sqlite3_errmsg(db_)),
+              code);
 }
 
 void Connection::exec(std::string_view sql) {
@@ -98,7 +105,11 @@ void Connection::exec(std::string_view sql) {
   if (sqlite3_exec(db_, std::string(sql).c_str(), nullptr, nullptr, &err) != SQLITE_OK) {
     std::string msg = err ? err : "unknown error";
     sqlite3_free(err);
-    throw Error(fmt::format("{}: {}", path_, msg));
+    const int code = sqlite3_extended_errcode(db_);
+    if ((code & 0xff) == SQLITE_FULL ||
+        ((code & 0xff) == SQLITE_IOERR && sqlite3_system_errno(db_) == ENOSPC))
+      msg = "disk full (no space left on the device)";
+    throw Error(fmt::format("{}: {}", path_, msg), code);
   }
 }
 
@@ -178,16 +189,19 @@ std::string_view Statement::blob(int col) const {
   return {static_cast<const char*>(p), static_cast<size_t>(sqlite3_column_bytes(s_, col))};
 }
 
-Transaction::Transaction(Connection& c, Kind kind) : c_(c) {
-  c_.exec(kind == write ? "BEGIN IMMEDIATE" : "BEGIN");
+Transaction::Transaction(Connection& c, Kind kind)
+    : c_(c), nested_(sqlite3_get_autocommit(c.handle()) == 0) {
+  c_.exec(nested_ ? "SAVEPOINT nested" : kind == write ? "BEGIN IMMEDIATE" : "BEGIN");
 }
 
 Transaction::~Transaction() {
-  if (open_) sqlite3_exec(c_.handle(), "ROLLBACK", nullptr, nullptr, nullptr);
+  if (open_)
+    sqlite3_exec(c_.handle(), nested_ ? "ROLLBACK TO nested; RELEASE nested" : "ROLLBACK", nullptr,
+                 nullptr, nullptr);
 }
 
 void Transaction::commit() {
-  c_.exec("COMMIT");
+  c_.exec(nested_ ? "RELEASE nested" : "COMMIT");
   open_ = false;
 }
 

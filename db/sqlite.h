@@ -13,10 +13,12 @@
 namespace cyclo::sql {
 
 struct Error : std::runtime_error {
-  using std::runtime_error::runtime_error;
+  explicit Error(const std::string& what, int code = 0) : std::runtime_error(what), code(code) {}
+  int code;  // SQLite's extended result code, 0 when the error is cyclo's own
 };
 
-enum class Open { read_only, read_write, create };
+// memory: a new database in memory (the path is only its name in messages).
+enum class Open { read_only, read_write, create, memory };
 
 // Whether this process may create files beside `path` (its -wal, -shm, a temporary file).
 bool directory_writable(const std::string& path);
@@ -91,7 +93,8 @@ class Statement {
 };
 
 // A transaction that rolls back unless committed. `write` takes the write lock at once
-// (BEGIN IMMEDIATE), so waiting for another writer happens here and never mid-way.
+// (BEGIN IMMEDIATE), so waiting for another writer happens here and never mid-way. Inside
+// another transaction it is a savepoint of it.
 class Transaction {
  public:
   enum Kind { read, write };
@@ -102,6 +105,7 @@ class Transaction {
 
  private:
   Connection& c_;
+  bool nested_;
   bool open_ = true;
 };
 

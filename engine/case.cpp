@@ -23,6 +23,15 @@ CYCLO_ENUM_NAMES(Ramp, "cubic", "linear")
 CYCLO_ENUM_NAMES(Integrator, "rk2", "rk2_midpoint", "rk4", "dopri5")
 #undef CYCLO_ENUM_NAMES
 
+bool is_later_key(std::string_view key) {
+  static constexpr std::string_view kLater[] = {
+      "",  // (none yet)
+  };
+  for (std::string_view k : kLater)
+    if (k == key) return true;
+  return false;
+}
+
 namespace {
 
 // Collects broken bounds, each naming its key (as Ceres' OPTION_GT does).

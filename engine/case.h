@@ -251,4 +251,9 @@ void for_each_key(Case_& c, F&& f) {
 // Keys that change what is recorded, not what is computed: left out of a job's identity.
 inline bool is_output_key(std::string_view key) { return key.starts_with("output."); }
 
+// Keys added after cyclo 0.1.0 fixed the identity of a job: left out of the identity while
+// they hold their default (which reproduces the earlier behaviour), so that a job keeps
+// its id when cyclo gains a key. Every new key is listed here.
+bool is_later_key(std::string_view key);
+
 }  // namespace cyclo

@@ -96,6 +96,12 @@ std::string failure(const Model& m, const Recorder& rec, std::span<const std::st
 
 }  // namespace
 
+SeriesFingerprint series_fingerprint_method() {
+  return {"sha256-rows-1", "SHA-256",
+          "every value of every recorded row of every step (all channels, float64 "
+          "little-endian)"};
+}
+
 SimulationResult simulate(const Model& m, const RunControl& control) {
   const auto wall_start = std::chrono::steady_clock::now();
   // Everything the steps use, allocated once.
@@ -167,7 +173,7 @@ SimulationResult simulate(const Model& m, const RunControl& control) {
   result.failure_reason = reason;
   result.metrics =
       metrics.finish(result.termination == Termination::completed, s.t, s.steps, s.rejected);
-  result.series_sha256 = sha.hex();
+  result.series_fingerprint = sha.hex();
   result.wall_time =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   return result;

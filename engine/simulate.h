@@ -101,11 +101,19 @@ struct SimulationResult {
   double end_time = 0.0;                       // [s] last recorded time (= convergence time)
   std::string failure_reason;                  // empty unless diverged/stopped/timed out
   std::vector<std::optional<double>> metrics;  // one per metric_names(); nullopt = undefined
-  std::string series_sha256;                   // hex SHA-256 of every value of every step
+  std::string series_fingerprint;              // of every step (series_fingerprint_method())
   double wall_time = 0.0;                      // [s], provenance, not a metric
   std::optional<double> metric(std::string_view name) const;
 };
 
 SimulationResult simulate(const Model& model, const RunControl& control = {});
+
+// How SimulationResult::series_fingerprint is computed: a name that changes whenever the
+// method does (the database records it with every fingerprint), the algorithm, and what
+// it covers.
+struct SeriesFingerprint {
+  std::string_view name, algorithm, covers;
+};
+SeriesFingerprint series_fingerprint_method();
 
 }  // namespace cyclo

@@ -18,7 +18,9 @@ namespace cyclo {
 
 namespace {
 
-constexpr int kIdentityFormat = 1;  // bump when the meaning of a stored case changes
+// Never bumped: that would rename every job. A value whose meaning changes gets a tag
+// (meaning_tags), so that only the jobs using it get new ids.
+constexpr int kIdentityFormat = 1;
 
 size_t edit_distance(std::string_view a, std::string_view b) {
   std::vector<size_t> row(b.size() + 1);
@@ -368,41 +370,123 @@ Case load_case(const std::string& path, std::span<const std::string> sets) {
   return b.check();
 }
 
-std::string case_json(const Case& c, bool identity) {
-  // Keys come grouped by section in for_each_key, so nesting is a matter of opening and
-  // closing objects where the dotted prefix changes.
-  std::string out = "{";
-  std::vector<std::string> open;  // current path of open objects
-  bool first = true;
-  for_each_key(c, [&](std::string_view key, const auto& member) {
-    if (identity && is_output_key(key)) return;
-    std::vector<std::string> parts;
-    for (size_t start = 0;;) {
-      size_t dot = key.find('.', start);
-      parts.emplace_back(key.substr(start, dot - start));
-      if (dot == std::string_view::npos) break;
-      start = dot + 1;
-    }
-    size_t common = 0;
-    while (common < open.size() && common + 1 < parts.size() && open[common] == parts[common])
-      ++common;
-    while (open.size() > common) out += "}", open.pop_back();
-    for (size_t i = common; i + 1 < parts.size(); ++i) {
-      out += fmt::format("{}\"{}\":{{", first ? "" : ",", parts[i]);
-      open.push_back(parts[i]);
-      first = true;
-    }
-    out += fmt::format("{}\"{}\":{}", first ? "" : ",", parts.back(), value_json(member));
-    first = false;
-  });
-  while (!open.empty()) out += "}", open.pop_back();
-  return out + "}";
+namespace {
+
+// A key of the canonical JSON: its dotted name split into the objects it nests in.
+std::vector<std::string> key_parts(std::string_view key) {
+  std::vector<std::string> parts;
+  for (size_t start = 0;;) {
+    const size_t dot = key.find('.', start);
+    parts.emplace_back(key.substr(start, dot - start));
+    if (dot == std::string_view::npos) return parts;
+    start = dot + 1;
+  }
 }
 
-std::string job_hash(const Case& c) { return job_hash(case_json(c, true)); }
+// Nested JSON of (parts, value text) entries in for_each_key order: keys come grouped by
+// section, so nesting is a matter of opening and closing objects where the prefix changes.
+class NestedJson {
+ public:
+  void add(const std::vector<std::string>& parts, std::string_view value) {
+    size_t common = 0;
+    while (common < open_.size() && common + 1 < parts.size() && open_[common] == parts[common])
+      ++common;
+    while (open_.size() > common) out_ += '}', open_.pop_back();
+    for (size_t i = common; i + 1 < parts.size(); ++i) {
+      if (!first_) out_ += ',';
+      out_ += '"', out_ += parts[i], out_ += "\":{";
+      open_.push_back(parts[i]);
+      first_ = true;
+    }
+    if (!first_) out_ += ',';
+    out_ += '"', out_ += parts.back(), out_ += "\":", out_ += value;
+    first_ = false;
+  }
+  std::string& finish() {
+    while (!open_.empty()) out_ += '}', open_.pop_back();
+    out_ += '}';
+    return out_;
+  }
+  void clear() { out_ = "{", open_.clear(), first_ = true; }
 
-std::string job_hash(std::string_view identity_json) {
-  return sha256_hex(fmt::format("cyclo-case-v{}\n{}", kIdentityFormat, identity_json));
+ private:
+  std::string out_ = "{";
+  std::vector<std::string> open_;
+  bool first_ = true;
+};
+
+// Whether key k with this value leaves the identity form.
+template <class T>
+bool left_out(std::string_view key, const T& member) {
+  if (is_output_key(key)) return true;
+  if (!is_later_key(key)) return false;
+  const Case defaults;
+  bool at_default = false;
+  for_each_key(defaults, [&](std::string_view k, const auto& d) {
+    if constexpr (std::is_same_v<std::decay_t<decltype(d)>, T>)
+      if (k == key) at_default = std::memcmp(&d, &member, sizeof(T)) == 0;
+  });
+  return at_default;
+}
+
+// "@2" tags of values whose meaning changed after identity format 1 (none yet).
+std::string meaning_tags(const Case&) { return ""; }
+
+}  // namespace
+
+std::string case_json(const Case& c, bool identity) {
+  NestedJson out;
+  for_each_key(c, [&](std::string_view key, const auto& member) {
+    if (identity && left_out(key, member)) return;
+    out.add(key_parts(key), value_json(member));
+  });
+  return out.finish();
+}
+
+std::string job_hash(const Case& c) { return job_hash(c, case_json(c, true)); }
+
+std::string job_hash(const Case& c, std::string_view identity_json) {
+  return sha256_hex(fmt::format("cyclo-case-v{}\n{}{}", kIdentityFormat, identity_json, meaning_tags(c)));
+}
+
+CaseJsonWriter::CaseJsonWriter(const Case& base) {
+  int k = 0;
+  for_each_key(base, [&](std::string_view key, const auto& member) {
+    keys_.push_back({key_parts(key), key_value(base, k++), value_json(member), sizeof member,
+                     is_output_key(key), is_later_key(key)});
+  });
+  base_json_ = case_json(base, true);
+}
+
+void CaseJsonWriter::write(const Case& c, std::string& identity, std::string& diff) {
+  NestedJson id, changed;
+  size_t k = 0;
+  for_each_key(c, [&](std::string_view key, const auto& member) {
+    const Key& entry = keys_[k++];
+    if (entry.output) return;
+    const bool same = std::memcmp(entry.base.bytes.data(), &member, entry.size) == 0;
+    if (entry.later && left_out(key, member)) {
+      if (!same) changed.add(entry.parts, value_json(member));
+      return;
+    }
+    if (same) {
+      id.add(entry.parts, entry.base_text);
+    } else {
+      const std::string text = value_json(member);
+      id.add(entry.parts, text);
+      changed.add(entry.parts, text);
+    }
+  });
+  identity = std::move(id.finish());
+  diff = std::move(changed.finish());
+}
+
+Case parse_case_diff(const std::string& base_json, const std::string& diff_json,
+                     const std::string& label) {
+  CaseBuilder b;
+  if (!base_json.empty()) b.apply_text(base_json, label + " (its base case)");
+  b.apply_text(diff_json, label);
+  return b.check();
 }
 
 std::string key_json(const Case& c, std::string_view key) {

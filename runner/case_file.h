@@ -100,12 +100,21 @@ bool is_case_section(std::string_view name);
 std::string suggest_key(std::string_view key);
 
 // The fully resolved case as JSON with nested objects in key order and floats in
-// shortest round-trip form; output.* left out when `identity` (MODEL.md §9).
+// shortest round-trip form. The identity form (a job's id is its hash) leaves out the
+// output.* keys (they change what is recorded, not what is computed) and the keys added
+// after cyclo 0.1.0 while they hold their default (engine/case.h is_later_key); it parses
+// back to the same case.
 std::string case_json(const Case& c, bool identity = true);
-// Job identity: SHA-256 (hex) of the identity JSON with a format version.
+// Job identity: SHA-256 (hex) of the identity JSON with a format version, and a tag for
+// each value whose meaning changed since (so that an old result never stands for it).
 std::string job_hash(const Case& c);
 // The same from the case's case_json(c, true), for callers that keep that text anyway.
-std::string job_hash(std::string_view identity_json);
+std::string job_hash(const Case& c, std::string_view identity_json);
+
+// The case of a job stored as a base case and its difference (JSON texts of
+// CaseJsonWriter); `label` names it in messages. Throws InputError.
+Case parse_case_diff(const std::string& base_json, const std::string& diff_json,
+                     const std::string& label);
 // The value of one key as JSON text ("0.0028", "\"fd\"", "null", "[0.25,0.5]").
 std::string key_json(const Case& c, std::string_view key);
 
@@ -133,4 +142,26 @@ std::optional<double> key_number(const Case& c, int k);
 // the jobs of one study apart; the job id is job_hash()).
 std::pair<uint64_t, uint64_t> case_fingerprint(const Case& c);
 
+// The canonical JSON of many cases that differ from one base case in a few keys (the jobs
+// of a study), fast: the base's text of every key is kept and only keys whose value
+// differs are written again.
+class CaseJsonWriter {
+ public:
+  explicit CaseJsonWriter(const Case& base);
+  const std::string& base_identity() const { return base_json_; }
+  // case_json(c, true) and the nested JSON object of the identity keys whose values differ
+  // from the base's ("{}" for the base itself).
+  void write(const Case& c, std::string& identity, std::string& diff);
+
+ private:
+  struct Key {
+    std::vector<std::string> parts;  // of the dotted name
+    KeyValue base;                   // the base's bytes
+    std::string base_text;           // and JSON text
+    size_t size;                     // of the member
+    bool output, later;
+  };
+  std::vector<Key> keys_;
+  std::string base_json_;
+};
 }  // namespace cyclo

@@ -42,6 +42,7 @@ constexpr Command kCommands[] = {
      setup_export},
     {"slurm", "Write (and optionally submit) a Slurm job-array script for a study",
      setup_slurm},
+    {"migrate", "Upgrade a results database written by an earlier cyclo", setup_migrate},
 };
 
 void setup_logging(const std::string& level_name) {

@@ -10,6 +10,7 @@
 #include "db/sqlite.h"
 #include "runner/commands.h"
 #include "runner/errors.h"
+#include "runner/job.h"
 #include "runner/output_file.h"
 
 namespace cyclo {
@@ -35,7 +36,7 @@ std::string study_table(ResultsDb& db, const ExportArgs& a) {
 }
 
 std::string series_table(ResultsDb& db, const ExportArgs& a) {
-  const auto ids = jobs_with_prefix(db, a.job);
+  const auto ids = db.ids_with_prefix(a.job);
   if (ids.empty()) throw InputError(fmt::format("{}: no job id starts with '{}'", a.db, a.job));
   if (ids.size() > 1) {
     std::vector<std::string> shown;
@@ -60,7 +61,7 @@ int run_export(const ExportArgs& a) {
   refuse_output_over_database(a.out, a.db);
   std::string text;
   try {
-    ResultsDb db(a.db, sql::Open::read_only);
+    ResultsDb db(a.db, Access::read_only, engine_definitions());
     text = a.job.empty() ? study_table(db, a) : series_table(db, a);
   } catch (const sql::Error& e) {
     throw InputError(e.what());

@@ -8,6 +8,7 @@
 #include "db/sqlite.h"
 #include "runner/commands.h"
 #include "runner/errors.h"
+#include "runner/job.h"
 
 namespace cyclo {
 
@@ -34,7 +35,7 @@ int run_merge(const MergeArgs& a) {
                                                  : Prefer::none;
   MergeSummary s;
   try {
-    s = merge_databases(a.out, a.inputs, prefer);
+    s = merge_databases(a.out, a.inputs, prefer, engine_definitions());
   } catch (const sql::Error& e) {
     throw InputError(e.what());
   }

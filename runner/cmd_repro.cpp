@@ -15,6 +15,7 @@
 #include "runner/case_file.h"
 #include "runner/commands.h"
 #include "runner/errors.h"
+#include "runner/job.h"
 #include "runner/output_file.h"
 #include "runner/repro.h"
 #include "runner/runner.h"
@@ -46,12 +47,13 @@ Outcomes run_golden_study(const std::string& study_file, const std::string& db_p
   const Study s = load_study(study_file);
   Outcomes now;
   {
-    ResultsDb db(path, true);
+    ResultsDb db(path, Access::create, engine_definitions());
     RunOptions o;
     o.threads = threads;
-    const RunSummary r = run_study(s, db, o);
-    if (r.interrupted) throw InputError("interrupted");
-    now = load_outcomes(db, s.name);
+    std::atomic<bool> stop{false};
+    const RunSummary r = run_study(s, db, o, stop);
+    if (r.storage_error) throw InputError(*r.storage_error);
+    now = db.outcomes(s.name);
   }
   std::error_code ec;
   if (!tmp.empty()) std::filesystem::remove_all(tmp, ec);  // a leftover in /tmp is harmless
@@ -94,8 +96,7 @@ int run_repro(const ReproArgs& a) {
       const auto dir = std::filesystem::path(a.golden).parent_path();
       now = run_golden_study((dir / study_file).lexically_normal().string(), a.db, threads);
       if (a.update) {
-        const auto diffs = compare(stored, now, {});
-        fmt::print("{}", report(diffs, stored.size(), {}));
+        fmt::print("{}", report(compare(stored, now, {}), stored.size(), {}));
         for (const auto& [id, j] : now)
           if (!stored.count(id)) fmt::print("new job {} (index {})\n", id.substr(0, 16), j.index);
         write_output(a.golden, golden_text(now, study_file));
@@ -104,11 +105,12 @@ int run_repro(const ReproArgs& a) {
       }
     } else if (!a.against.empty()) {
       if (a.db.empty()) throw InputError("--against OLD needs --db NEW");
-      ResultsDb old_db(a.against, sql::Open::read_only), new_db(a.db, sql::Open::read_only);
+      ResultsDb old_db(a.against, Access::read_only, engine_definitions()),
+          new_db(a.db, Access::read_only, engine_definitions());
       require_study(old_db, a.study);
       require_study(new_db, a.study);
-      stored = load_outcomes(old_db, a.study);
-      now = load_outcomes(new_db, a.study);
+      stored = old_db.outcomes(a.study);
+      now = new_db.outcomes(a.study);
       // Compare the jobs both hold; the others are listed, not counted as drift.
       long long only_old = 0, only_new = 0;
       for (auto it = stored.begin(); it != stored.end();)
@@ -122,9 +124,9 @@ int run_repro(const ReproArgs& a) {
                                      a.against, a.db, a.study.empty() ? "" : " in study " + a.study));
     } else {
       if (a.db.empty()) throw InputError("give --db FILE (to re-run its jobs), --golden FILE, or --db NEW --against OLD");
-      ResultsDb db(a.db, sql::Open::read_only);
+      ResultsDb db(a.db, Access::read_only, engine_definitions());
       require_study(db, a.study);
-      stored = sample(load_outcomes(db, a.study), a.sample > 0 ? a.sample : 1LL << 62, a.seed);
+      stored = sample(db.outcomes(a.study), a.sample > 0 ? a.sample : 1LL << 62, a.seed);
       if (stored.empty()) throw InputError(fmt::format("{}: no finished jobs{} to re-run", a.db,
                                                        a.study.empty() ? "" : " in study " + a.study));
       spdlog::info("re-running {} jobs on {} threads", stored.size(), threads);
@@ -133,9 +135,9 @@ int run_repro(const ReproArgs& a) {
   } catch (const sql::Error& e) {
     throw InputError(e.what());
   }
-  const auto diffs = compare(stored, now, tol);
-  fmt::print("{}", report(diffs, stored.size(), tol));
-  return diffs.empty() ? kExitOk : kExitDrift;
+  const Comparison c = compare(stored, now, tol);
+  fmt::print("{}", report(c, stored.size(), tol));
+  return c.differences.empty() ? kExitOk : kExitDrift;
 }
 
 }  // namespace

@@ -1,6 +1,7 @@
 // cyclo run STUDY [--db FILE] [-j N] [--set K=V]... [--retry-failed] [--rerun-stale]
 //                 [--replace] [--dry-run] [--job-timeout S] [--shard I/N]
 #include <omp.h>
+#include <csignal>
 #include <spdlog/spdlog.h>
 
 #include <CLI/CLI.hpp>
@@ -11,6 +12,7 @@
 #include "db/sqlite.h"
 #include "runner/commands.h"
 #include "runner/errors.h"
+#include "runner/job.h"
 #include "runner/runner.h"
 
 namespace cyclo {
@@ -40,6 +42,28 @@ void parse_shard(const std::string& text, RunOptions& o) {
   o.shard = i, o.shards = n;
 }
 
+// Ctrl-C, or SIGTERM (Slurm's scancel, a time limit): stop as cleanly as possible.
+std::atomic<bool> g_stop{false};
+extern "C" void on_interrupt(int sig) {
+  g_stop = true;
+  std::signal(sig, SIG_DFL);  // a second one ends the process at once
+}
+
+// The SIGINT and SIGTERM handlers for the time of a run.
+class InterruptHandlers {
+ public:
+  InterruptHandlers()
+      : int_(std::signal(SIGINT, on_interrupt)), term_(std::signal(SIGTERM, on_interrupt)) {}
+  ~InterruptHandlers() {
+    std::signal(SIGINT, int_);
+    std::signal(SIGTERM, term_);
+  }
+
+ private:
+  void (*int_)(int);
+  void (*term_)(int);
+};
+
 int run_run(RunArgs& a) {
   RunOptions& o = a.options;
   if (!a.shard.empty()) parse_shard(a.shard, o);
@@ -65,37 +89,71 @@ int run_run(RunArgs& a) {
       absent = !std::filesystem::exists(st) ||
                (std::filesystem::is_regular_file(st) && std::filesystem::file_size(db_path, ec) == 0 && !ec);
     }
-    ResultsDb db(absent ? ":memory:" : db_path, absent || !o.dry_run ? sql::Open::create : sql::Open::read_only);
-    r = run_study(s, db, o);
+    std::unique_ptr<ResultsDb> db =
+        absent ? ResultsDb::in_memory(engine_definitions())
+               : std::make_unique<ResultsDb>(db_path, o.dry_run ? Access::read_only : Access::create,
+                                             engine_definitions());
+    g_stop = false;
+    InterruptHandlers handlers;
+    r = run_study(s, *db, o, g_stop);
   } catch (const sql::Error& e) {
     throw InputError(e.what());
   }
+  const PlanCounts& p = r.plan;
   const std::string where = o.shards > 1 ? fmt::format(" (shard {}/{})", o.shard, o.shards) : "";
-  fmt::print("study {}{}: {} jobs", s.name, where, r.jobs);
-  if (r.repeats) fmt::print(" ({} repeated sweep entries)", r.repeats);
-  fmt::print(", {} already stored", r.already);
-  if (r.stale)
-    fmt::print(" ({} computed by another cyclo commit{})", r.stale,
+  fmt::print("study {}{}: {} jobs", s.name, where, p.jobs);
+  if (p.repeats) fmt::print(" ({} repeated sweep entries)", p.repeats);
+  fmt::print(", {} already stored", p.already);
+  if (p.stale)
+    fmt::print(" ({} computed by another cyclo commit{})", p.stale,
                o.rerun_stale ? ", run again" : "; --rerun-stale runs them again");
-  if (r.series_missing)
-    fmt::print(" ({} without this study's time series, run again to store it)", r.series_missing);
-  if (r.failed_before) fmt::print(", {} failed before (--retry-failed)", r.failed_before);
+  if (p.stale_metrics)
+    fmt::print(" ({} with metrics of older definitions{})", p.stale_metrics,
+               o.rerun_stale ? ", run again" : ", marked stale_metrics; --rerun-stale recomputes them");
+  if (p.series_missing)
+    fmt::print(" ({} without this study's time series, run again to store it)", p.series_missing);
+  if (p.series_refused)
+    fmt::print(" ({} whose time series was too large to store; --retry-failed tries again)",
+               p.series_refused);
+  if (p.failed_before) fmt::print(", {} failed before (--retry-failed)", p.failed_before);
   if (o.dry_run) {
-    fmt::print("; would run {} with {} threads into {}\n", r.to_run, o.threads, db_path);
+    fmt::print("; would run {} with {} threads into {}\n", p.to_run, o.threads, db_path);
     return kExitOk;
   }
-  if (r.to_run == 0) {
+  if (r.relinked)
+    spdlog::warn("study {}: {} of its jobs now expand to other jobs than the stored links (this "
+                 "cyclo makes the same definition into other cases, e.g. sweep values are now "
+                 "the decimals written); the links follow, every stored result is kept",
+                 s.name, r.relinked);
+  if (r.unlinked)
+    spdlog::warn("study {}: {} links beyond its {} jobs removed (their results are kept)", s.name,
+                 r.unlinked, p.jobs);
+  if (p.to_run == 0) {
     fmt::print("; nothing to run ({})\n", db_path);
-    return r.failed_before ? kExitFailedJobs : kExitOk;
+    return p.failed_before ? kExitFailedJobs : kExitOk;
   }
-  fmt::print("; ran {}: {} done, {} diverged, {} failed -> {}\n",
-             r.done + r.diverged + r.failed, r.done, r.diverged, r.failed, db_path);
+  fmt::print("; ran {}: {} done, {} diverged, {} failed", r.done + r.diverged + r.failed, r.done,
+             r.diverged, r.failed);
+  if (r.elsewhere) fmt::print(", {} left to another cyclo running them", r.elsewhere);
+  fmt::print(" -> {}\n", db_path);
+  if (r.kept_results)
+    spdlog::warn("{} results of this run were not stored: a result of the same job was stored "
+                 "already (by another process), and a stored result is never replaced",
+                 r.kept_results);
+  if (r.storage_error) {
+    spdlog::error("storage error, the run stopped: {}", *r.storage_error);
+    spdlog::error("every job stored before is kept; {} finished job{} could not be stored and "
+                  "the jobs in flight stay pending: run the same command again when the cause "
+                  "is mended",
+                  r.lost, r.lost == 1 ? "" : "s");
+    return kExitStorage;
+  }
   if (r.interrupted) {
     spdlog::warn("interrupted: {} jobs not run; run the same command again to resume",
-                 r.to_run - r.done - r.diverged - r.failed);
+                 p.to_run - r.done - r.diverged - r.failed);
     return kExitInterrupted;
   }
-  return r.failed || r.failed_before ? kExitFailedJobs : kExitOk;
+  return r.failed || p.failed_before ? kExitFailedJobs : kExitOk;
 }
 
 }  // namespace
@@ -123,8 +181,10 @@ void setup_run(CLI::App& sub, Action& action) {
                  "results.shard-I-of-N.db")
       ->type_name("I/N");
   sub.footer(
-      "Resumes by default: jobs already done in the database are not run again.\n"
-      "Exit codes: 0 every job done or diverged, 3 some failed, 2 bad input, 130 Ctrl-C.");
+      "Resumes by default: jobs already done in the database are not run again. Several runs\n"
+      "on one database share its jobs (each job is simulated once).\n"
+      "Exit codes: 0 every job done or diverged, 3 some failed, 2 bad input, 4 storage error\n"
+      "(the run stopped; every stored job is kept), 130 Ctrl-C.");
   sub.callback([&action, a] { action = [a] { return run_run(*a); }; });
 }
 

@@ -103,10 +103,10 @@ int run_simulate(const SimulateArgs& a) {
                         i + 1 < names.size() ? "," : "");
   json += fmt::format(
       "  }},\n  \"termination\": \"{}\",\n  \"failure_reason\": {},\n  \"end_time\": {},\n"
-      "  \"wall_time\": {},\n  \"series_sha256\": \"{}\",\n  \"job\": \"{}\",\n  \"case\": {}\n}}\n",
+      "  \"wall_time\": {},\n  \"series_fingerprint\": \"{}\",\n  \"job\": \"{}\",\n  \"case\": {}\n}}\n",
       termination_name(r.termination),
       r.failure_reason.empty() ? "null" : json_quote(r.failure_reason), r.end_time, r.wall_time,
-      r.series_sha256, job_hash(c), case_json(c, false));
+      r.series_fingerprint, job_hash(c), case_json(c, false));
   write_output(a.out_dir + "/metrics.json", json);
 
   std::string table;

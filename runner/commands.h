@@ -24,6 +24,7 @@ void setup_repro(CLI::App& sub, Action& action);
 void setup_merge(CLI::App& sub, Action& action);
 void setup_export(CLI::App& sub, Action& action);
 void setup_slurm(CLI::App& sub, Action& action);
+void setup_migrate(CLI::App& sub, Action& action);
 
 // An option check: an integer from lo to hi, said in plain words when it is not.
 CLI::Validator integer_in(long long lo, long long hi);

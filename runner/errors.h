@@ -13,6 +13,6 @@ struct InputError : std::runtime_error {
 
 // Exit codes that mean something (as ninja's do).
 enum ExitCode : int { kExitOk = 0, kExitDrift = 1, kExitBadInput = 2, kExitFailedJobs = 3,
-                      kExitInterrupted = 130 };
+                      kExitStorage = 4, kExitInterrupted = 130 };
 
 }  // namespace cyclo

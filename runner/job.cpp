@@ -5,6 +5,7 @@
 #include <ctime>
 #include <fmt/format.h>
 
+#include "engine/metrics.h"
 #include "engine/simulate.h"
 #include "runner/build_info.h"
 
@@ -51,6 +52,22 @@ std::string utc_now() {
   return buf;
 }
 
+const WriterDefinitions& engine_definitions() {
+  static const WriterDefinitions defs = [] {
+    WriterDefinitions w;
+    auto record = [](const MetricDefinition& d) {
+      return MetricDefinitionRecord{std::string(d.name), d.version, std::string(d.label),
+                                    std::string(d.unit), std::string(d.meaning)};
+    };
+    for (const MetricDefinition& d : metric_table()) w.metrics.push_back(record(d));
+    for (const MetricDefinition& d : retired_metric_definitions()) w.retired.push_back(record(d));
+    const SeriesFingerprint f = series_fingerprint_method();
+    w.fingerprint = {std::string(f.name), std::string(f.algorithm), std::string(f.covers)};
+    return w;
+  }();
+  return defs;
+}
+
 Provenance current_provenance(int threads) {
   const BuildInfo& b = build_info();
   Provenance p;
@@ -90,10 +107,10 @@ std::optional<JobResult> execute_job(const std::string& id, const Case& c,
     const SimulationResult s = simulate(*model, rc);
     if (s.termination == Termination::stopped) return std::nullopt;
     r.end_time = s.end_time;
-    r.series_sha256 = s.series_sha256;
-    const auto names = metric_names();
-    for (size_t i = 0; i < names.size(); ++i)
-      r.metrics.emplace_back(std::string(names[i]), s.metrics[i]);
+    r.series_fingerprint = s.series_fingerprint;
+    const auto table = metric_table();
+    for (size_t i = 0; i < table.size(); ++i)
+      r.metrics.push_back({std::string(table[i].name), table[i].version, s.metrics[i]});
     switch (s.termination) {
       case Termination::completed:
         r.status = JobStatus::done;

@@ -25,6 +25,9 @@ std::optional<JobResult> execute_job(const std::string& id, const Case& c,
 
 // This process's provenance (build, host, threads).
 Provenance current_provenance(int threads);
+// What this cyclo registers in a database it writes: the engine's metric table and series
+// fingerprint.
+const WriterDefinitions& engine_definitions();
 std::string host_name();
 std::string utc_now();  // ISO 8601
 

@@ -10,6 +10,7 @@ class Progress {
  public:
   explicit Progress(long long total);
   void update(long long done, long long diverged, long long failed);
+  void set_total(long long total) { total_ = total; }
   void finish();
 
  private:

@@ -9,12 +9,14 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 #include <set>
+#include <mutex>
 #include <sstream>
 
 #include "db/sqlite.h"
 #include "engine/simulate.h"
 #include "runner/case_file.h"
 #include "runner/errors.h"
+#include "runner/executor.h"
 #include "runner/job.h"
 #include "runner/splitmix.h"
 
@@ -78,69 +80,57 @@ bool is_exact_metric(const std::string& name) {
   return name == "converged" || name == "steps" || name == "rejected_steps";
 }
 
-std::vector<Difference> compare(const Outcomes& stored, const Outcomes& now, const Tolerances& tol) {
-  std::vector<Difference> out;
+Comparison compare(const Outcomes& stored, const Outcomes& now, const Tolerances& tol) {
+  Comparison out;
+  std::map<std::pair<std::string, std::string>, long long> skipped;  // (quantity, why)
   for (const auto& [id, s] : stored) {
     auto it = now.find(id);
     if (it == now.end()) {
-      out.push_back({id, s.index, "missing", s.status, "(no result)", std::nullopt});
+      out.differences.push_back({id, s.index, "missing", s.status, "(no result)", std::nullopt});
       continue;
     }
     const JobOutcome& n = it->second;
     // A stored case that no longer hashes to its id was changed after it was stored.
-    if (!s.case_json.empty() && job_hash(parse_case(s.case_json, "stored case of " + id)) != id)
-      out.push_back({id, s.index, "case", "(its id)", "(a case that does not hash to it)", std::nullopt});
-    if (s.status != n.status) out.push_back({id, s.index, "status", s.status, n.status, std::nullopt});
-    if (s.series_sha256 != n.series_sha256 && tol.all.rtol == 0 && tol.all.atol == 0)
-      out.push_back({id, s.index, "series_sha256", s.series_sha256.substr(0, 16),
-                     n.series_sha256.substr(0, 16), std::nullopt});
+    if (!s.case_diff.empty()) {
+      const Case c = parse_case_diff(s.base_json, s.case_diff, "stored case of " + id);
+      if (job_hash(c) != id)
+        out.differences.push_back(
+            {id, s.index, "case", "(its id)", "(a case that does not hash to it)", std::nullopt});
+    }
+    if (s.status != n.status)
+      out.differences.push_back({id, s.index, "status", s.status, n.status, std::nullopt});
+    if (s.fingerprint_method != n.fingerprint_method)
+      ++skipped[{"series_fingerprint",
+                 fmt::format("stored as {}, now {}", s.fingerprint_method, n.fingerprint_method)}];
+    else if (s.series_fingerprint != n.series_fingerprint && tol.all.rtol == 0 && tol.all.atol == 0)
+      out.differences.push_back({id, s.index, "series_fingerprint",
+                                 s.series_fingerprint.substr(0, 16),
+                                 n.series_fingerprint.substr(0, 16), std::nullopt});
     std::map<std::string, std::optional<double>> names = s.metrics;
     names.insert(n.metrics.begin(), n.metrics.end());
     for (const auto& [name, unused] : names) {
       auto a = s.metrics.find(name), b = n.metrics.find(name);
+      auto va = s.versions.find(name), vb = n.versions.find(name);
+      if (a != s.metrics.end() && b != n.metrics.end() && va != s.versions.end() &&
+          vb != n.versions.end() && va->second != vb->second) {
+        ++skipped[{name, fmt::format("stored under definition {}, now {}", va->second, vb->second)}];
+        continue;
+      }
       const std::optional<double> x = a == s.metrics.end() ? std::nullopt : a->second;
       const std::optional<double> y = b == n.metrics.end() ? std::nullopt : b->second;
       if (x.has_value() != y.has_value()) {
-        out.push_back({id, s.index, name, show(x), show(y), std::nullopt});
+        out.differences.push_back({id, s.index, name, show(x), show(y), std::nullopt});
         continue;
       }
       if (!x || *x == *y || (std::isnan(*x) && std::isnan(*y))) continue;
       const Tolerance& t = is_exact_metric(name) ? Tolerance{} : tol.of(name);
       const double d = std::fabs(*y - *x);
       if (d <= t.atol + t.rtol * std::fabs(*x)) continue;
-      out.push_back({id, s.index, name, show(x), show(y),
-                     *x != 0 ? std::optional<double>(d / std::fabs(*x)) : std::nullopt});
+      out.differences.push_back({id, s.index, name, show(x), show(y),
+                                 *x != 0 ? std::optional<double>(d / std::fabs(*x)) : std::nullopt});
     }
   }
-  return out;
-}
-
-Outcomes load_outcomes(ResultsDb& db, const std::string& study) {
-  sql::Connection& c = db.connection();
-  Outcomes out;
-  auto jobs = c.prepare(
-      "SELECT j.id, j.status, coalesce(j.series_sha256, ''), j.case_json, "
-      "coalesce(min(sj.idx), 0) FROM jobs j LEFT JOIN study_jobs sj ON sj.job = j.id "
-      "WHERE j.status IN ('done', 'diverged') AND (?1 = '' OR j.id IN "
-      "(SELECT job FROM study_jobs WHERE study = ?1)) GROUP BY j.id");
-  jobs.bind(1, study);
-  while (jobs.step()) {
-    const std::string id = jobs.text(0);
-    const bool hash = id.size() == 64 && std::all_of(id.begin(), id.end(), [](char ch) {
-                        return (ch >= '0' && ch <= '9') || (ch >= 'a' && ch <= 'f');
-                      });
-    if (!hash)
-      throw sql::Error(fmt::format(
-          "{}: job id '{}' is not a job hash (64 hex digits): the database was changed by "
-          "hand or is damaged",
-          c.path(), id));
-    out[id] = {jobs.integer(4), jobs.text(1), jobs.text(2), jobs.text(3), {}};
-  }
-  auto metrics = c.prepare("SELECT job, name, value FROM metrics");
-  while (metrics.step()) {
-    auto it = out.find(metrics.text(0));
-    if (it != out.end()) it->second.metrics[metrics.text(1)] = metrics.optional_real(2);
-  }
+  for (const auto& [key, jobs] : skipped) out.skipped.push_back({key.first, key.second, jobs});
   return out;
 }
 
@@ -149,7 +139,7 @@ Outcomes sample(const Outcomes& all, long long k, unsigned long long seed) {
   // Rank the ids by a seeded hash of their bits: the same seed picks the same jobs.
   std::vector<std::pair<uint64_t, std::string>> ranked;
   for (const auto& [id, unused] : all) {
-    uint64_t bits = 0;  // of its first 15 hex digits (load_outcomes admits hashes only)
+    uint64_t bits = 0;  // of its first 15 hex digits (ResultsDb::outcomes admits hashes only)
     std::from_chars(id.data(), id.data() + std::min<size_t>(id.size(), 15), bits, 16);
     ranked.emplace_back(splitmix64(seed ^ splitmix64(bits)), id);
   }
@@ -159,28 +149,65 @@ Outcomes sample(const Outcomes& all, long long k, unsigned long long seed) {
   return out;
 }
 
-Outcomes rerun(const Outcomes& jobs, int threads) {
-  std::vector<const std::pair<const std::string, JobOutcome>*> list;
-  for (const auto& j : jobs) list.push_back(&j);
-  std::vector<JobOutcome> results(list.size());
-#pragma omp parallel for schedule(dynamic) num_threads(threads)
-  for (size_t i = 0; i < list.size(); ++i) {
-    const auto& [id, stored] = *list[i];
-    JobOutcome& r = results[i];
-    r.index = stored.index;
-    try {
-      const Case c = parse_case(stored.case_json, "stored case of " + id);
-      const auto result = execute_job(id, c, {}, {});
-      r.status = status_name(result->status);
-      r.series_sha256 = result->series_sha256;
-      for (const auto& [name, value] : result->metrics) r.metrics[name] = value;
-      if (result->status == JobStatus::failed) r.status += ": " + result->failure_reason;
-    } catch (const std::exception& e) {
-      r.status = std::string("failed: ") + e.what();
+namespace {
+
+// The stored jobs as tasks, in id order.
+class OutcomeSource : public TaskSource {
+ public:
+  explicit OutcomeSource(const Outcomes& jobs) : it_(jobs.begin()), end_(jobs.end()) {}
+  std::optional<Task> next() override {
+    for (;;) {
+      std::pair<std::string, const JobOutcome*> job;
+      {
+        std::lock_guard lock(mutex_);
+        if (it_ == end_) return std::nullopt;
+        job = {it_->first, &it_->second};
+        ++it_;
+      }
+      try {
+        return Task{job.first,
+                    parse_case_diff(job.second->base_json, job.second->case_diff,
+                                    "stored case of " + job.first),
+                    {}, false, false};
+      } catch (const std::exception& e) {
+        std::lock_guard lock(mutex_);
+        unreadable[job.first] = e.what();
+      }
     }
   }
+  std::map<std::string, std::string> unreadable;  // id -> why its stored case cannot be read
+
+ private:
+  std::mutex mutex_;
+  Outcomes::const_iterator it_, end_;
+};
+
+}  // namespace
+
+Outcomes rerun(const Outcomes& jobs, int threads) {
+  OutcomeSource source(jobs);
   Outcomes out;
-  for (size_t i = 0; i < list.size(); ++i) out[list[i]->first] = std::move(results[i]);
+  std::mutex mutex;
+  const std::atomic<bool> never{false};
+  OpenMpExecutor(threads).run(
+      source,
+      [&](JobResult&& r) {
+        JobOutcome o;
+        o.index = jobs.at(r.id).index;
+        o.status = status_name(r.status);
+        o.series_fingerprint = r.series_fingerprint;
+        o.fingerprint_method = engine_definitions().fingerprint.name;
+        for (const MetricValue& m : r.metrics) o.metrics[m.name] = m.value, o.versions[m.name] = m.version;
+        if (r.status == JobStatus::failed) o.status += ": " + r.failure_reason;
+        std::lock_guard lock(mutex);
+        out[r.id] = std::move(o);
+      },
+      never, {});
+  for (const auto& [id, why] : source.unreadable) {
+    JobOutcome& o = out[id];
+    o.index = jobs.at(id).index;
+    o.status = "failed: " + why;
+  }
   return out;
 }
 
@@ -188,17 +215,26 @@ std::string golden_text(const Outcomes& jobs, const std::string& study_file) {
   std::vector<std::pair<long long, const std::string*>> order;
   for (const auto& [id, j] : jobs) order.emplace_back(j.index, &id);
   std::sort(order.begin(), order.end());
+  std::string method;
+  for (const auto& [id, j] : jobs) method = j.fingerprint_method;
   std::string out = fmt::format(
       "# cyclo golden reference (MODEL.md §9: bit-identical on every x86-64 machine)\n"
       "# study: {}\n"
+      "# series fingerprint: {}\n"
       "# update with: cyclo repro --golden FILE --update\n"
       "job,index,quantity,value\n",
-      study_file);
+      study_file, method);
   for (const auto& [index, id] : order) {
     const JobOutcome& j = jobs.at(*id);
     out += fmt::format("{},{},status,{}\n", *id, index, j.status);
-    out += fmt::format("{},{},series_sha256,{}\n", *id, index, j.series_sha256);
-    for (const auto& [name, value] : j.metrics) out += fmt::format("{},{},{},{}\n", *id, index, name, show(value));
+    out += fmt::format("{},{},series_fingerprint,{}\n", *id, index, j.series_fingerprint);
+    // A metric of a later definition than the first is named with its version: name@2.
+    for (const auto& [name, value] : j.metrics) {
+      const auto v = j.versions.find(name);
+      const std::string quantity =
+          v != j.versions.end() && v->second > 1 ? fmt::format("{}@{}", name, v->second) : name;
+      out += fmt::format("{},{},{},{}\n", *id, index, quantity, show(value));
+    }
   }
   return out;
 }
@@ -208,9 +244,11 @@ Outcomes parse_golden(const std::string& text, const std::string& path, std::str
   std::istringstream in(text);
   int line_no = 0;
   bool header = false;
+  std::string method = "sha256-rows-1";  // golden files before the method was named
   for (std::string line; std::getline(in, line);) {
     ++line_no;
     if (line.starts_with("# study: ")) *study_file = line.substr(9);
+    if (line.starts_with("# series fingerprint: ")) method = line.substr(22);
     if (line.empty() || line[0] == '#') continue;
     if (!header) {
       if (line != "job,index,quantity,value")
@@ -230,41 +268,61 @@ Outcomes parse_golden(const std::string& text, const std::string& path, std::str
                                    line_no, f[1]));
     JobOutcome& j = out[f[0]];
     j.index = index;
+    j.fingerprint_method = method;
     if (f[2] == "status") {
       j.status = f[3];
-    } else if (f[2] == "series_sha256") {
-      j.series_sha256 = f[3];
+    } else if (f[2] == "series_fingerprint" || f[2] == "series_sha256") {
+      j.series_fingerprint = f[3];
     } else {
       double x = 0;
       const auto v = std::from_chars(f[3].data(), f[3].data() + f[3].size(), x);
       if (f[3] != "NULL" && (v.ec != std::errc() || v.ptr != f[3].data() + f[3].size()))
         throw InputError(fmt::format("{}:{}: {}: expected a number or NULL, got '{}'", path, line_no, f[2], f[3]));
-      j.metrics[f[2]] = f[3] == "NULL" ? std::nullopt : std::optional<double>(x);
+      const size_t at = f[2].find('@');
+      const std::string name = f[2].substr(0, at);
+      int version = 1;
+      if (at != std::string::npos) {
+        const auto r2 = std::from_chars(f[2].data() + at + 1, f[2].data() + f[2].size(), version);
+        if (r2.ec != std::errc() || version < 1)
+          throw InputError(fmt::format("{}:{}: {}: expected METRIC or METRIC@VERSION", path, line_no, f[2]));
+      }
+      j.metrics[name] = f[3] == "NULL" ? std::nullopt : std::optional<double>(x);
+      j.versions[name] = version;
     }
   }
   if (study_file->empty()) throw InputError(path + ": no '# study: FILE' line");
   return out;
 }
 
-std::string report(const std::vector<Difference>& diffs, size_t jobs, const Tolerances& tol) {
+std::string report(const Comparison& c, size_t jobs, const Tolerances& tol) {
   std::string out;
   std::set<std::string> drifted;
+  const auto& diffs = c.differences;
   if (!diffs.empty()) {
-    out += fmt::format("{:<16}  {:>5}  {:<24}  {:>24}  {:>24}  {:>10}\n", "job", "index", "metric", "stored", "now", "rel. diff");
+    out += fmt::format("{:<16}  {:>5}  {:<24}  {:>24}  {:>24}  {:>10}\n", "job", "index", "metric",
+                       "stored", "now", "rel. diff");
     for (const auto& d : diffs) {
-      out += fmt::format("{:<16}  {:>5}  {:<24}  {:>24}  {:>24}  {:>10}\n", d.job.substr(0, 16), d.index, d.quantity,
-                         d.stored, d.now, d.relative ? fmt::format("{:.3g}", *d.relative) : "");
+      out += fmt::format("{:<16}  {:>5}  {:<24}  {:>24}  {:>24}  {:>10}\n", d.job.substr(0, 16),
+                         d.index, d.quantity, d.stored, d.now,
+                         d.relative ? fmt::format("{:.3g}", *d.relative) : "");
       drifted.insert(d.job);
     }
   }
+  for (const Skipped& s : c.skipped)
+    out += fmt::format("not compared: {} of {} jobs ({})\n", s.quantity, s.jobs, s.why);
   const bool exact = tol.all.rtol == 0 && tol.all.atol == 0 && tol.metric.empty();
-  const std::string how = exact ? "bit-identical" : fmt::format("within rtol {} atol {}", tol.all.rtol, tol.all.atol);
+  const std::string how =
+      exact ? "bit-identical" : fmt::format("within rtol {} atol {}", tol.all.rtol, tol.all.atol);
+  const std::string but = c.skipped.empty() ? "" : " (but what is listed as not compared)";
   if (diffs.empty())
-    out += fmt::format("repro: OK — {} jobs {}\n", jobs, how);
+    out += fmt::format("repro: OK — {} jobs {}{}\n", jobs, how, but);
   else
-    out += fmt::format("repro: DRIFT — {} differences in {} of {} jobs (expected {}){}\n", diffs.size(),
-                       drifted.size(), jobs, how,
-                       exact ? "" : "; across machines or compilers, peak and peak-to-peak metrics of this chaotic signal agree only statistically");
+    out += fmt::format(
+        "repro: DRIFT — {} differences in {} of {} jobs (expected {}){}\n", diffs.size(),
+        drifted.size(), jobs, how,
+        exact ? ""
+              : "; across machines or compilers, peak and peak-to-peak metrics of this chaotic "
+                "signal agree only statistically");
   return out;
 }
 

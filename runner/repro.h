@@ -13,16 +13,6 @@
 
 namespace cyclo {
 
-// What a job's result is made of, for comparison.
-struct JobOutcome {
-  long long index = 0;  // in its study, for reports
-  std::string status;
-  std::string series_sha256;
-  std::string case_json;
-  std::map<std::string, std::optional<double>> metrics;
-};
-using Outcomes = std::map<std::string, JobOutcome>;  // by job id
-
 struct Tolerance {
   double rtol = 0.0, atol = 0.0;
 };
@@ -37,29 +27,43 @@ Tolerances load_tolerances(const std::string& path, Tolerance all);
 struct Difference {
   std::string job;
   long long index = 0;
-  std::string quantity;  // a metric name, or status, series_sha256, missing
+  std::string quantity;  // a metric name, or status, series_fingerprint, case, missing
   std::string stored, now;
   std::optional<double> relative;  // |now - stored| / |stored| for numbers
+};
+
+// What a comparison left out, and why (a metric stored under another definition, a
+// fingerprint of another method).
+struct Skipped {
+  std::string quantity;
+  std::string why;
+  long long jobs = 0;
+};
+
+struct Comparison {
+  std::vector<Difference> differences;
+  std::vector<Skipped> skipped;
 };
 
 // Metrics that are counts or flags compare exactly whatever the tolerance.
 bool is_exact_metric(const std::string& name);
 
-// Every difference of `now` from `stored` over the jobs of `stored`.
-std::vector<Difference> compare(const Outcomes& stored, const Outcomes& now, const Tolerances& tol);
+// Every difference of `now` from `stored` over the jobs of `stored`. A metric whose
+// definition versions differ, and a fingerprint of another method, are not compared:
+// they are listed as skipped.
+Comparison compare(const Outcomes& stored, const Outcomes& now, const Tolerances& tol);
 
-// Finished (done or diverged) jobs of a database, of one study or of all.
-Outcomes load_outcomes(ResultsDb& db, const std::string& study = "");
 // K jobs picked reproducibly for a seed (all of them when K >= their number).
 Outcomes sample(const Outcomes& all, long long k, unsigned long long seed);
-// Runs the jobs again from their stored cases, on `threads` threads.
+// Runs the jobs again from their stored cases on `threads` threads (the executor of
+// `run`, without claims: nothing is written anywhere).
 Outcomes rerun(const Outcomes& jobs, int threads);
 
 // The golden file: CSV text, one row per job and quantity, so a change shows in a diff.
 std::string golden_text(const Outcomes& jobs, const std::string& study_file);
 Outcomes parse_golden(const std::string& text, const std::string& path, std::string* study_file);
 
-// The report: a table of differences and a one-line verdict.
-std::string report(const std::vector<Difference>& diffs, size_t jobs, const Tolerances& tol);
+// The report: a table of differences, what was skipped, and a one-line verdict.
+std::string report(const Comparison& c, size_t jobs, const Tolerances& tol);
 
 }  // namespace cyclo

@@ -1,143 +1,25 @@
 #include "runner/runner.h"
 
-#include <omp.h>
 #include <spdlog/spdlog.h>
-#include <unistd.h>
 
-#include <algorithm>
 #include <chrono>
 #include <condition_variable>
-#include <csignal>
 #include <deque>
 #include <fmt/format.h>
-#include <map>
 #include <mutex>
-#include <numeric>
 #include <thread>
 
-#include "engine/simulate.h"
+#include "engine/metrics.h"
 #include "runner/errors.h"
+#include "runner/executor.h"
 #include "runner/job.h"
 #include "runner/progress.h"
+#include "runner/store.h"
 #include "runner/text.h"
 
 namespace cyclo {
 
-std::atomic<bool> g_interrupted{false};
-
 namespace {
-
-// Ctrl-C, or SIGTERM (Slurm's scancel, a time limit): stop as cleanly as possible.
-extern "C" void on_interrupt(int sig) {
-  g_interrupted = true;
-  std::signal(sig, SIG_DFL);  // a second one ends the process at once
-}
-
-struct Todo {
-  std::string id;
-  Case value;
-  std::optional<TimeseriesRequest> series;  // when not the study's own request
-  bool series_only = false;                 // a finished job run again for its time series
-};
-
-// Channel names per (sleeves, pins): a resumed study asks for them once per finished job.
-class ChannelNames {
- public:
-  const std::vector<std::string>& of(const Case& c) {
-    auto& names = cache_[{c.gearbox.sleeves, c.gearbox.output.pins}];
-    if (names.empty()) names = channel_names(c);
-    return names;
-  }
-
- private:
-  std::map<std::pair<int, int>, std::vector<std::string>> cache_;
-};
-
-bool has(const std::vector<std::string>& list, const std::string& name) {
-  return std::find(list.begin(), list.end(), name) != list.end();
-}
-
-// The time series is not part of a job's identity, and the database keeps one per job, so
-// jobs shared by studies share it. A stored series serves a request when it is at least as
-// fine (its `every` divides the request's) and holds the channels asked for that the job
-// records (a study sweeping the sleeve count asks for sleeves some jobs lack).
-bool serves(const JobState& stored, const TimeseriesRequest& want, const std::vector<std::string>& names) {
-  if (want.every == 0) return true;
-  if (stored.series_every == 0 || want.every % stored.series_every != 0) return false;
-  const auto& asked = want.channels.empty() ? names : want.channels;
-  return std::all_of(asked.begin(), asked.end(), [&](const std::string& n) {
-    return !has(names, n) || has(stored.series_columns, n);
-  });
-}
-
-// What a finished job running again stores: the stored series and the request together
-// (the finer sampling of the two, their channels), so that no study's series is lost.
-TimeseriesRequest joined(const JobState& stored, const TimeseriesRequest& want) {
-  if (stored.series_every == 0) return want;
-  TimeseriesRequest r;
-  r.every = want.every == 0 ? stored.series_every : std::gcd(stored.series_every, want.every);
-  if (want.every != 0 && want.channels.empty()) return r;  // every channel
-  r.channels = want.channels;
-  for (const auto& n : stored.series_columns)
-    if (n != "t" && !has(r.channels, n)) r.channels.push_back(n);
-  return r;
-}
-
-// The single writer: results arrive from the simulating threads, each is stored in its own
-// transaction, in the order the jobs finished.
-class Writer {
- public:
-  Writer(ResultsDb& db, const Provenance& p) : db_(db), provenance_(p), thread_([this] { loop(); }) {}
-  ~Writer() { finish(); }
-
-  void push(JobResult r) {
-    {
-      std::lock_guard lock(mutex_);
-      queue_.push_back(std::move(r));
-    }
-    ready_.notify_one();
-  }
-  // Stores what is queued and stops; rethrows a storage error.
-  void finish() {
-    {
-      std::lock_guard lock(mutex_);
-      closed_ = true;
-    }
-    ready_.notify_one();
-    if (thread_.joinable()) thread_.join();
-    if (error_) std::rethrow_exception(std::exchange(error_, nullptr));
-  }
-
- private:
-  void loop() {
-    for (;;) {
-      std::unique_lock lock(mutex_);
-      ready_.wait(lock, [&] { return closed_ || !queue_.empty(); });
-      if (queue_.empty()) return;
-      JobResult r = std::move(queue_.front());
-      queue_.pop_front();
-      lock.unlock();
-      try {
-        if (!error_ && !db_.store(r, provenance_))
-          spdlog::warn("job {}: run again for its time series, it gave other results than the "
-                       "stored ones (another cyclo commit?): series not stored; --rerun-stale "
-                       "recomputes the job",
-                       r.id.substr(0, 16));
-      } catch (...) {
-        error_ = std::current_exception();
-      }
-    }
-  }
-
-  ResultsDb& db_;
-  Provenance provenance_;
-  std::mutex mutex_;
-  std::condition_variable ready_;
-  std::deque<JobResult> queue_;
-  bool closed_ = false;
-  std::exception_ptr error_;
-  std::thread thread_;
-};
 
 // Refuses a stored study of the same name with another definition, showing what differs.
 void check_definition(const StudyRecord& stored, const StudyRecord& now, bool replace) {
@@ -157,95 +39,214 @@ void check_definition(const StudyRecord& stored, const StudyRecord& now, bool re
       now.name, diff));
 }
 
-}  // namespace
+// Between the planner and the workers: planned jobs queue here, and a worker claims each
+// one as it takes it. A job another live process is simulating is left to it; if this
+// study wants a time series of it, it waits at the back until that process is done, and
+// is then planned again from what that process stored.
+class Dispatcher : public TaskSource {
+ public:
+  Dispatcher(const Plan& plan, const PlanOptions& options, Store& store, std::atomic<bool>& stop)
+      : plan_(plan), options_(options), store_(store), stop_(stop) {}
 
-RunSummary run_study(const Study& study, ResultsDb& db, const RunOptions& options) {
-  RunSummary sum;
-  const std::string commit = current_provenance(options.threads).commit;
+  void add(std::vector<PlannedJob>& jobs) {
+    {
+      std::lock_guard lock(mutex_);
+      for (auto& j : jobs) queue_.push_back(std::move(j));
+    }
+    ready_.notify_all();
+  }
+  void planned_all() {
+    {
+      std::lock_guard lock(mutex_);
+      planned_all_ = true;
+    }
+    ready_.notify_all();
+  }
+  long long elsewhere() const { return elsewhere_; }
 
-  // Expand: every unique job (validated), with its id; this shard's only.
-  std::vector<StudyJob> links;
-  std::vector<Todo> all;
+  std::optional<Task> next() override {
+    for (;;) {
+      PlannedJob j;
+      bool waited = false;
+      {
+        std::unique_lock lock(mutex_);
+        // Ctrl-C sets stop_ from a signal handler, which cannot notify: look now and then.
+        while (!ready_.wait_for(lock, std::chrono::milliseconds(200),
+                                [&] { return stop_ || !queue_.empty() || planned_all_; })) {
+        }
+        if (stop_) return std::nullopt;
+        if (!queue_.empty()) {
+          j = std::move(queue_.front());
+          queue_.pop_front();
+        } else if (!deferred_.empty()) {
+          j = std::move(deferred_.front());
+          deferred_.pop_front();
+          waited = true;
+        } else {
+          return std::nullopt;
+        }
+      }
+      if (std::optional<Task> t = dispatch(j, waited)) return t;
+    }
+  }
+
+ private:
+  std::optional<Task> dispatch(PlannedJob& j, bool waited) {
+    const Case c = plan_.job_case(j);
+    for (;;) {
+      switch (store_.claim(j.id, j.version)) {
+        case ClaimOutcome::claimed: {
+          const Decision& d = j.decision;
+          return Task{j.id, c, d.series.value_or(options_.series), d.action == Todo::series_only,
+                      d.replaces_result};
+        }
+        case ClaimOutcome::changed: {  // another process stored it since: plan it again
+          const std::optional<JobState> s = store_.state(j.id);
+          j.decision = decide(s.value_or(JobState{}), options_, recorded_channels(c));
+          j.version = s ? s->version : 0;
+          if (j.decision.action == Todo::skip) return std::nullopt;
+          continue;
+        }
+        case ClaimOutcome::held:
+          if (!waited) ++elsewhere_;
+          if (options_.series.every == 0) return std::nullopt;  // its result serves us
+          if (waited) {
+            std::unique_lock lock(mutex_);
+            ready_.wait_for(lock, std::chrono::milliseconds(500), [&] { return stop_.load(); });
+          }
+          {
+            std::lock_guard lock(mutex_);
+            deferred_.push_back(std::move(j));
+          }
+          return std::nullopt;
+      }
+    }
+  }
+
+  const Plan& plan_;
+  const PlanOptions& options_;
+  Store& store_;
+  std::atomic<bool>& stop_;
+  std::mutex mutex_;
+  std::condition_variable ready_;
+  std::deque<PlannedJob> queue_, deferred_;
+  bool planned_all_ = false;
+  std::atomic<long long> elsewhere_{0};
+};
+
+// Every job of the study validated before anything runs: bad input is refused whole.
+long long validate_all(const Study& study) {
   JobSequence seq(study);
   Job job;
   while (seq.next(job)) {
-    if (job.index % options.shards != options.shard) continue;
-    std::string json = case_json(job.value);
-    StudyJob link{job.index, job_hash(json), std::move(json), job_parameters(study, job.value)};
-    all.push_back({link.id, job.value, study.timeseries});
-    links.push_back(std::move(link));
   }
-  sum.jobs = static_cast<long long>(links.size());
-  sum.repeats = seq.repeats();
+  return seq.unique();
+}
+
+}  // namespace
+
+RunSummary run_study(const Study& study, ResultsDb& db, const RunOptions& options,
+                     std::atomic<bool>& stop) {
+  RunSummary sum;
+  const long long unique = validate_all(study);
+  PlanOptions po;
+  po.retry_failed = options.retry_failed;
+  po.rerun_stale = options.rerun_stale;
+  po.commit = current_provenance(options.threads).commit;
+  po.series = study.timeseries;
+  po.shard = options.shard, po.shards = options.shards;
+  Plan plan(study, po);
 
   StudyRecord record{study.name, study.description, study.yaml_text, study.sets_json(),
-                     study.case_text, study.definition_sha256(), study.swept_names()};
-  for (auto name : metric_names()) record.metrics.emplace_back(name);
+                     study.case_text, study.definition_sha256(), study.swept_names(),
+                     plan.base_json()};
   if (auto stored = db.study(study.name)) check_definition(*stored, record, options.replace);
 
-  std::vector<std::string> ids;
-  for (const auto& l : links) ids.push_back(l.id);
-  const auto states = db.job_states(ids);
-  std::vector<Todo> todo;
-  ChannelNames names;
-  for (auto& t : all) {
-    auto it = states.find(t.id);
-    const JobStatus s = it == states.end() ? JobStatus::pending : it->second.status;
-    const bool result = s == JobStatus::done || s == JobStatus::diverged;
-    const bool stale = result && it->second.commit != commit;
-    sum.already += result;
-    sum.stale += stale;
-    sum.failed_before += s == JobStatus::failed && !options.retry_failed;
-    if (result) {
-      const bool rerun = stale && options.rerun_stale;
-      t.series_only = !rerun && !serves(it->second, study.timeseries, names.of(t.value));
-      sum.series_missing += t.series_only;
-      if (!rerun && !t.series_only) continue;
-      t.series = joined(it->second, study.timeseries);
-    } else if (s == JobStatus::failed && !options.retry_failed) {
-      continue;
-    }
-    todo.push_back(std::move(t));
+  if (options.dry_run) {
+    const Linker lookup = [&](const std::vector<JobLink>& links) {
+      std::vector<JobState> states;
+      for (const JobLink& l : links) states.push_back(db.job_state(l.id).value_or(JobState{}));
+      return states;
+    };
+    std::vector<PlannedJob> planned;
+    while (plan.next(4096, lookup, planned)) planned.clear();
+    sum.plan = plan.counts();
+    return sum;
   }
-  sum.to_run = static_cast<long long>(todo.size());
-  if (options.rerun_stale) sum.already -= sum.stale;
-  if (options.dry_run) return sum;
-  db.put_study(record, links, options.replace);
-  if (todo.empty()) return sum;
 
-  g_interrupted = false;
-  auto previous_int = std::signal(SIGINT, on_interrupt);
-  auto previous_term = std::signal(SIGTERM, on_interrupt);
-  Writer writer(db, current_provenance(options.threads));
-  Progress progress(sum.to_run);
-  std::atomic<size_t> next{0};
-  std::atomic<long long> done{0}, diverged{0}, failed{0};
+  const long long study_id = db.put_study(record, options.replace);
+  Store store(db, current_provenance(options.threads), stop);
+  Dispatcher dispatcher(plan, po, store, stop);
+  Progress progress(0);
   std::mutex progress_mutex;
+  std::atomic<long long> done{0}, diverged{0}, failed{0};
 
-#pragma omp parallel num_threads(options.threads)
-  {
-    JobControl control{&g_interrupted, options.job_timeout, omp_get_thread_num()};
-    for (;;) {
-      const size_t i = next++;
-      if (i >= todo.size() || g_interrupted) break;
-      std::optional<JobResult> r =
-          execute_job(todo[i].id, todo[i].value, todo[i].series.value_or(study.timeseries), control);
-      if (!r) break;  // abandoned after Ctrl-C
-      r->series_only = todo[i].series_only;
-      (r->status == JobStatus::done ? done : r->status == JobStatus::diverged ? diverged : failed)++;
-      if (r->status == JobStatus::failed)
-        spdlog::warn("job {} failed: {}", r->id.substr(0, 16), r->failure_reason);
-      writer.push(std::move(*r));
-      std::lock_guard lock(progress_mutex);
-      progress.update(done, diverged, failed);
+  // The planner: links the study's jobs in batches (small ones first, so that the first
+  // job starts at once) and queues those to run.
+  std::exception_ptr planner_error;
+  std::thread planner([&] {
+    try {
+      const Linker link = [&](const std::vector<JobLink>& links) {
+        return store.link(study_id, links, plan.base_json());
+      };
+      std::vector<PlannedJob> planned;
+      bool more = true;
+      for (size_t batch = 64; more && !stop; batch = std::min<size_t>(2 * batch, 4096)) {
+        more = plan.next(batch, link, planned);
+        {
+          std::lock_guard lock(progress_mutex);
+          progress.set_total(plan.counts().to_run);
+        }
+        dispatcher.add(planned);
+        planned.clear();
+      }
+      if (!more) sum.unlinked = store.unlink_from(study_id, unique);
+    } catch (const StorageError&) {
+      // the store keeps the error and has set stop
+    } catch (...) {
+      planner_error = std::current_exception();
+      stop = true;
     }
+    dispatcher.planned_all();
+  });
+
+  std::exception_ptr executor_error;
+  try {
+    OpenMpExecutor executor(options.threads);
+    executor.run(
+        dispatcher,
+        [&](JobResult&& r) {
+          (r.status == JobStatus::done       ? done
+           : r.status == JobStatus::diverged ? diverged
+                                             : failed)++;
+          if (r.status == JobStatus::failed)
+            spdlog::warn("job {} failed: {}", r.id.substr(0, 16), r.failure_reason);
+          store.push(std::move(r));
+          std::lock_guard lock(progress_mutex);
+          progress.update(done, diverged, failed);
+        },
+        stop, {options.job_timeout});
+  } catch (const StorageError&) {
+  } catch (...) {
+    executor_error = std::current_exception();
+    stop = true;
   }
+  planner.join();
   progress.finish();
-  writer.finish();
-  std::signal(SIGINT, previous_int);
-  std::signal(SIGTERM, previous_term);
+  store.finish();
+  if (planner_error) std::rethrow_exception(planner_error);
+  if (executor_error) std::rethrow_exception(executor_error);
+
+  sum.plan = plan.counts();
   sum.done = done, sum.diverged = diverged, sum.failed = failed;
-  sum.interrupted = g_interrupted;
+  sum.elsewhere = dispatcher.elsewhere();
+  const StoreCounts sc = store.counts();
+  sum.kept_results = sc.kept_results;
+  sum.series_not_stored = sc.series_not_stored;
+  sum.lost = sc.lost;
+  sum.relinked = store.relinked();
+  sum.storage_error = store.error();
+  sum.interrupted = stop && !sum.storage_error;
   return sum;
 }
 

@@ -1,7 +1,8 @@
-// The study runner (ninja's Plan/Builder/Status, for simulations): works out which jobs of
-// a study are still to do, simulates them on OpenMP threads, and hands each finished job
-// to one writer that stores it in its own transaction, so an interrupted run loses at
-// most the jobs in flight and the next run resumes.
+// A run of a study (ninja's Builder): the plan (runner/plan.h) walks the study in a
+// planner thread, linking its jobs and queueing those to run; the executor
+// (runner/executor.h) runs them on OpenMP threads, claiming each job as it takes it; the
+// store (runner/store.h) writes everything. Several `cyclo run` of one database on one
+// machine share the work this way: a job claimed by another live process is left to it.
 #pragma once
 
 #include <atomic>
@@ -9,6 +10,7 @@
 #include <string>
 
 #include "db/results.h"
+#include "runner/plan.h"
 #include "runner/study.h"
 
 namespace cyclo {
@@ -16,7 +18,7 @@ namespace cyclo {
 struct RunOptions {
   int threads = 1;
   bool retry_failed = false;  // run failed jobs again
-  bool rerun_stale = false;   // run jobs stored by another cyclo commit again
+  bool rerun_stale = false;   // recompute jobs of another commit or older metric definitions
   bool replace = false;       // re-link a study whose definition changed
   bool dry_run = false;       // say what would run, run nothing
   std::optional<long long> job_timeout;  // [s] wall clock per job
@@ -24,20 +26,22 @@ struct RunOptions {
 };
 
 struct RunSummary {
-  long long jobs = 0;       // unique jobs of the study (of this shard)
-  long long repeats = 0;    // sweep entries that repeat another job
-  long long already = 0;    // done or diverged before this run
-  long long stale = 0;      // of those, computed by another commit
-  long long series_missing = 0;  // of those, without the time series the study asks for
-  long long to_run = 0;
-  long long done = 0, diverged = 0, failed = 0;  // this run
-  long long failed_before = 0;  // failed earlier and not retried
+  PlanCounts plan;                    // what the study is and what was to run
+  long long done = 0, diverged = 0, failed = 0;  // simulated by this run
+  long long elsewhere = 0;        // left to another process that was running them
+  long long kept_results = 0;     // failures not stored over a stored result
+  long long series_not_stored = 0;
+  long long relinked = 0;         // links that moved: the same definition expands differently
+  long long unlinked = 0;         // links beyond the study's jobs, removed
+  long long lost = 0;             // results not stored (storage error)
   bool interrupted = false;
+  std::optional<std::string> storage_error;
 };
 
-// Set by the SIGINT/SIGTERM handler that run_study installs; jobs in flight are abandoned.
-extern std::atomic<bool> g_interrupted;
-
-RunSummary run_study(const Study& study, ResultsDb& db, const RunOptions& options);
+// Runs (or, dry, plans) the study into `db`. `stop` is set by the caller (Ctrl-C) to
+// abandon the jobs in flight; the store sets it on a storage error. Throws InputError for
+// bad input (before any job runs).
+RunSummary run_study(const Study& study, ResultsDb& db, const RunOptions& options,
+                     std::atomic<bool>& stop);
 
 }  // namespace cyclo

@@ -740,9 +740,17 @@ bool JobSequence::next(Job& job) {
       throw InputError(all);
     }
     job.index = unique_++;
+    job.block = static_cast<int>(block_);
+    job.local = j;
     return true;
   }
   return false;
+}
+
+Case JobSequence::job_at(int block, long long local) const {
+  Case c = study_.base;
+  apply_block(study_.blocks[static_cast<size_t>(block)], local, c);
+  return c;
 }
 
 std::vector<std::pair<std::string, std::string>> job_parameters(const Study& s, const Case& c) {

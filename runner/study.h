@@ -93,6 +93,9 @@ Study load_study(const std::string& path, std::span<const std::string> sets = {}
 struct Job {
   long long index = 0;  // among the study's unique jobs
   Case value;
+  // Where the sweep made it: its block and its index in the block (for job_at()).
+  int block = 0;
+  long long local = 0;
 };
 
 // Walks a study's unique jobs in order. next() returns false at the end; every job is
@@ -102,6 +105,9 @@ class JobSequence {
   explicit JobSequence(const Study& study) : study_(study) {}
   bool next(Job& job);
   long long repeats() const { return repeats_; }  // jobs skipped as repeats so far
+  long long unique() const { return unique_; }    // jobs given so far
+  // The case of a job next() gave, from its block and local index (validated then).
+  Case job_at(int block, long long local) const;
 
  private:
   const Study& study_;

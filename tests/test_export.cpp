@@ -39,9 +39,16 @@ std::string job_id(int i) {
 // Study "h-sens": three jobs sweeping profile.fd_step and solver.integrator, the first two
 // finished (efficiency undefined), the third pending. Job ids are chosen so that the first
 // two share the prefix "ab".
+// A writer of two metrics only, so that the tables stay short.
+const WriterDefinitions kTwoMetrics{
+    {{"torque_out_p2p", 1, "Output torque, peak to peak", "N m", ""},
+     {"efficiency", 1, "Efficiency", "", ""}},
+    {},
+    {"test", "none", "nothing"}};
+
 std::string make_database(const TempDir& dir) {
   const std::string path = dir.file("r.db");
-  ResultsDb db(path, true);
+  ResultsDb db(path, Access::create, kTwoMetrics);
   StudyRecord s{"h-sens",
                 "",
                 "study: h-sens\n",
@@ -49,22 +56,22 @@ std::string make_database(const TempDir& dir) {
                 "case\n",
                 sha256_hex("h-sens"),
                 {"profile.fd_step", "solver.integrator"},
-                {"torque_out_p2p", "efficiency"}};
-  std::vector<StudyJob> jobs;
+                "{}"};
+  std::vector<JobLink> jobs;
   for (int i = 0; i < 3; ++i)
     jobs.push_back({i,
                     job_id(i),
                     "{}",
                     {{"profile.fd_step", fmt::format("{}", 1e-3 * (i + 1))},
                      {"solver.integrator", "\"rk4\""}}});
-  db.put_study(s, jobs, false);
+  db.link_jobs(db.put_study(s, false), jobs, s.base_json);
   for (int i = 0; i < 2; ++i) {
     JobResult r;
     r.id = jobs[i].id;
-    r.metrics = {{"torque_out_p2p", i == 0 ? kThird : kTenth}, {"efficiency", std::nullopt}};
+    r.metrics = {{"torque_out_p2p", 1, i == 0 ? kThird : kTenth}, {"efficiency", 1, std::nullopt}};
     if (i == 0)
       r.every = 10, r.columns = {"t", "torque, out"}, r.rows = {0.0, kThird, 1e-5, kTenth};
-    db.store(r, Provenance{});
+    db.store(r, Provenance{}, Holder{});
   }
   return path;
 }
@@ -104,22 +111,23 @@ double parse(const std::string& text) {
 
 TEST(Export, CsvHasTheViewColumnsEmptyNullsAndRoundTripNumbers) {
   TempDir dir;
-  ResultsDb db(make_database(dir), false);
+  ResultsDb db(make_database(dir), Access::read_only, kTwoMetrics);
   const std::string csv = export_study(db, "h-sens", TableFormat::csv);
   std::istringstream lines(csv);
   std::string header, first, second, third;
   std::getline(lines, header), std::getline(lines, first), std::getline(lines, second);
   std::getline(lines, third);
-  EXPECT_EQ(header, "idx,job,status,profile_fd_step,solver_integrator,torque_out_p2p,efficiency");
-  EXPECT_EQ(first, fmt::format("0,{},done,0.001,rk4,0.3333333333333333,", job_id(0)));
-  EXPECT_EQ(second, fmt::format("1,{},done,0.002,rk4,0.30000000000000004,", job_id(1)));
-  EXPECT_EQ(third, fmt::format("2,{},pending,0.003,rk4,,", job_id(2)));
+  EXPECT_EQ(header, "idx,job,status,profile_fd_step,solver_integrator,torque_out_p2p,efficiency,"
+                    "stale_metrics");
+  EXPECT_EQ(first, fmt::format("0,{},done,0.001,rk4,0.3333333333333333,,0", job_id(0)));
+  EXPECT_EQ(second, fmt::format("1,{},done,0.002,rk4,0.30000000000000004,,0", job_id(1)));
+  EXPECT_EQ(third, fmt::format("2,{},pending,0.003,rk4,,,0", job_id(2)));
   EXPECT_EQ(parse("0.30000000000000004"), kTenth);
 }
 
 TEST(Export, JsonIsAnArrayOfObjectsWithNulls) {
   TempDir dir;
-  ResultsDb db(make_database(dir), false);
+  ResultsDb db(make_database(dir), Access::read_only, kTwoMetrics);
   const std::string json = export_study(db, "h-sens", TableFormat::json);
   // SQLite's JSON functions read it back as a user's tool would.
   auto q = db.connection().prepare(
@@ -144,7 +152,7 @@ TEST(Export, TheCommandWritesTheFileAsked) {
   const std::string out = dir.file("h.json");
   EXPECT_EQ(cyclo_export({"--db", db, "--study", "h-sens", "--format", "json", "-o", out}),
             kExitOk);
-  ResultsDb r(db, false);
+  ResultsDb r(db, Access::read_only, kTwoMetrics);
   EXPECT_EQ(file_bytes(out), export_study(r, "h-sens", TableFormat::json));
 }
 
@@ -183,12 +191,14 @@ TEST(Export, BadInputIsExit2AndLeavesFilesAlone) {
 
 TEST(Export, AHostileStudyNameIsOnlyAName) {
   TempDir dir;
-  ResultsDb db(dir.file("r.db"), true);
+  const WriterDefinitions steps{{{"steps", 1, "Steps", "", ""}}, {}, {"test", "none", "nothing"}};
+  ResultsDb db(dir.file("r.db"), Access::create, steps);
   const std::string name = "x\"; DROP TABLE jobs; --";
-  db.put_study({name, "", "y", "[]", "c", "sha", {}, {"steps"}}, {{0, "id0", "{}", {}}}, false);
-  EXPECT_EQ(export_study(db, name, TableFormat::csv), "idx,job,status,steps\n0,id0,pending,\n");
-  EXPECT_EQ(jobs_with_prefix(db, "%").size(), 0u);  // a prefix, not a LIKE pattern
-  EXPECT_EQ(jobs_with_prefix(db, "id").size(), 1u);
+  db.link_jobs(db.put_study({name, "", "y", "[]", "c", "sha", {}, "{}"}, false), {{0, "id0", "{}", {}}}, "{}");
+  EXPECT_EQ(export_study(db, name, TableFormat::csv),
+            "idx,job,status,steps,stale_metrics\n0,id0,pending,,0\n");
+  EXPECT_EQ(db.ids_with_prefix("%").size(), 0u);  // a prefix, not a LIKE pattern
+  EXPECT_EQ(db.ids_with_prefix("id").size(), 1u);
 }
 
 TEST(Export, ADamagedTimeseriesIsExit2SayingSo) {
@@ -222,7 +232,7 @@ TEST(Export, AnOutputThatIsTheDatabaseIsRefused) {
   const test::Output o = test::run_cyclo("export --db " + link + " --study h-sens -o " + db);
   EXPECT_EQ(o.code, 2) << o.out;
   EXPECT_EQ(file_bytes(db), before);
-  ResultsDb r(db, sql::Open::read_only);
+  ResultsDb r(db, Access::read_only, kTwoMetrics);
   EXPECT_EQ(r.study_names(), std::vector<std::string>{"h-sens"});
 }
 

@@ -24,18 +24,22 @@ namespace fs = std::filesystem;
 
 using test::TempDir;
 
-const std::vector<std::string> kMetrics = {"torque_out_p2p", "efficiency"};
+// A writer of two metrics only, so that the tables stay short.
+const WriterDefinitions kTwo{{{"torque_out_p2p", 1, "Output torque, peak to peak", "N m", ""},
+                              {"efficiency", 1, "Efficiency", "", ""}},
+                             {},
+                             {"test-sha", "SHA-256", "test rows"}};
 
 StudyRecord make_study(const std::string& name, const std::string& yaml = "sweep: h\n") {
-  return {name, "", yaml, "[]", "case\n", sha256_hex(yaml), {"profile.fd_step"}, kMetrics};
+  return {name, "", yaml, "[]", "case\n", sha256_hex(yaml), {"profile.fd_step"}, "{}"};
 }
 
-StudyJob make_job(long long index) {
+JobLink make_job(long long index) {
   const std::string json = fmt::format("{{\"fd_step\":{}}}", index + 1);
   return {index, sha256_hex(json), json, {{"profile.fd_step", fmt::format("{}", index + 1)}}};
 }
 
-JobResult result(const StudyJob& j, JobStatus status, double p2p) {
+JobResult result(const JobLink& j, JobStatus status, double p2p) {
   JobResult r;
   r.id = j.id;
   r.status = status;
@@ -43,8 +47,8 @@ JobResult result(const StudyJob& j, JobStatus status, double p2p) {
   r.started = "2026-01-01T00:00:00Z", r.finished = "2026-01-01T00:00:02Z";
   r.host = "node-1";
   if (status == JobStatus::failed) return r;
-  r.series_sha256 = sha256_hex(fmt::format("{}", p2p));
-  r.metrics = {{"torque_out_p2p", p2p}, {"efficiency", std::nullopt}};
+  r.series_fingerprint = sha256_hex(fmt::format("{}", p2p));
+  r.metrics = {{"torque_out_p2p", 1, p2p}, {"efficiency", 1, std::nullopt}};
   r.every = 10, r.columns = {"t", "torque_out"}, r.rows = {0.0, p2p, 0.1, -p2p};
   return r;
 }
@@ -58,11 +62,11 @@ Provenance provenance(const std::string& commit) {
 // A shard database: the study, the links of `indices`, and results for some of them.
 void make_shard(const std::string& path, const StudyRecord& study, std::vector<long long> indices,
                 const std::vector<JobResult>& results, const std::string& commit = "abc1234") {
-  ResultsDb db(path, true);
-  std::vector<StudyJob> jobs;
+  ResultsDb db(path, Access::create, kTwo);
+  std::vector<JobLink> jobs;
   for (long long i : indices) jobs.push_back(make_job(i));
-  db.put_study(study, jobs, false);
-  for (const auto& r : results) db.store(r, provenance(commit));
+  db.link_jobs(db.put_study(study, false), jobs, study.base_json);
+  for (const auto& r : results) db.store(r, provenance(commit), Holder{});
 }
 
 // Every row of every table and the schema, as text: equal dumps = equal content.
@@ -70,7 +74,8 @@ std::string dump(const std::string& path) {
   sql::Connection c(path, sql::Open::read_only);
   std::string out;
   for (const char* table :
-       {"studies", "jobs", "provenance", "study_jobs", "parameters", "metrics", "timeseries"}) {
+       {"studies", "jobs", "provenance", "study_jobs", "parameters", "metrics", "timeseries",
+        "metric_definitions", "metric_sets", "cases", "keys", "series_fingerprints"}) {
     auto q = c.prepare(fmt::format("SELECT * FROM {} ORDER BY 1, 2", table));
     out += fmt::format("[{}]\n", table);
     while (q.step()) {
@@ -116,12 +121,12 @@ TEST(Merge, TheSameShardTwiceChangesNothing) {
       dir.file("a.db"), s, {0, 1, 2, 3},
       {result(make_job(0), JobStatus::done, 1.5), result(make_job(1), JobStatus::failed, 0)});
   const std::string out = dir.file("out.db");
-  MergeSummary first = merge_databases(out, {dir.file("a.db")}, Prefer::none);
+  MergeSummary first = merge_databases(out, {dir.file("a.db")}, Prefer::none, kTwo);
   ASSERT_TRUE(first.refusals.empty());
   EXPECT_EQ(first.studies_added, 1);
   EXPECT_EQ(first.jobs_added, 4);
   const std::string once = dump(out);
-  MergeSummary second = merge_databases(out, {dir.file("a.db"), dir.file("a.db")}, Prefer::none);
+  MergeSummary second = merge_databases(out, {dir.file("a.db"), dir.file("a.db")}, Prefer::none, kTwo);
   ASSERT_TRUE(second.refusals.empty());
   EXPECT_EQ(second.studies_added, 0);
   EXPECT_EQ(second.jobs_added + second.jobs_replaced, 0);
@@ -141,7 +146,7 @@ TEST(Merge, ShardsUnionWhetherTheyLinkTheirJobsOrAll) {
       {result(make_job(1), JobStatus::done, 2.0), result(make_job(3), JobStatus::diverged, 4.0)});
   for (const auto& order : {std::vector{"s0.db", "s1.db"}, std::vector{"s1.db", "s0.db"}}) {
     const std::string out = dir.file(fmt::format("out-{}", order[0]));
-    ASSERT_TRUE(merge_databases(out, {dir.file(order[0]), dir.file(order[1])}, Prefer::none)
+    ASSERT_TRUE(merge_databases(out, {dir.file(order[0]), dir.file(order[1])}, Prefer::none, kTwo)
                     .refusals.empty());
     EXPECT_EQ(scalar(out, "SELECT count(*) FROM v_s WHERE status IN ('done', 'diverged')"), 4);
     EXPECT_EQ(scalar(out, "SELECT sum(torque_out_p2p) FROM v_s"), 10);
@@ -162,13 +167,13 @@ TEST(Merge, AResultBeatsAFailureWhichBeatsPending) {
     const std::string out = dir.file(fmt::format("out-{}", order[0]));
     std::vector<std::string> inputs;
     for (const char* name : order) inputs.push_back(dir.file(name));
-    ASSERT_TRUE(merge_databases(out, inputs, Prefer::none).refusals.empty());
+    ASSERT_TRUE(merge_databases(out, inputs, Prefer::none, kTwo).refusals.empty());
     EXPECT_EQ(scalar(out,
                      "SELECT count(*) FROM v_s WHERE idx = 0 AND status = 'done' AND "
                      "torque_out_p2p = 7"),
               1);
     EXPECT_EQ(scalar(out, "SELECT count(*) FROM v_s WHERE idx = 1 AND status = 'failed'"), 1);
-    EXPECT_EQ(scalar(out, "SELECT count(*) FROM metrics"), 2);
+    EXPECT_EQ(scalar(out, "SELECT count(*) FROM metrics"), 1);  // one row per job
   }
 }
 
@@ -178,22 +183,22 @@ TEST(Merge, DifferentResultsAreRefusedUnlessPreferSaysWhich) {
   make_shard(dir.file("a.db"), s, {0}, {result(make_job(0), JobStatus::done, 1.0)});
   make_shard(dir.file("b.db"), s, {0}, {result(make_job(0), JobStatus::done, 1.25)}, "def5678");
   const std::string out = dir.file("out.db");
-  ASSERT_TRUE(merge_databases(out, {dir.file("a.db")}, Prefer::none).refusals.empty());
+  ASSERT_TRUE(merge_databases(out, {dir.file("a.db")}, Prefer::none, kTwo).refusals.empty());
   const std::string before = dump(out);
 
-  const MergeSummary refused = merge_databases(out, {dir.file("b.db")}, Prefer::none);
+  const MergeSummary refused = merge_databases(out, {dir.file("b.db")}, Prefer::none, kTwo);
   ASSERT_EQ(refused.refusals.size(), 1u);
   EXPECT_NE(refused.refusals[0].find("different results"), std::string::npos);
   EXPECT_NE(refused.refusals[0].find("--prefer"), std::string::npos);
   EXPECT_EQ(dump(out), before);
 
-  ASSERT_TRUE(merge_databases(out, {dir.file("b.db")}, Prefer::existing).refusals.empty());
+  ASSERT_TRUE(merge_databases(out, {dir.file("b.db")}, Prefer::existing, kTwo).refusals.empty());
   EXPECT_EQ(dump(out), before);
-  ASSERT_TRUE(merge_databases(out, {dir.file("b.db")}, Prefer::incoming).refusals.empty());
+  ASSERT_TRUE(merge_databases(out, {dir.file("b.db")}, Prefer::incoming, kTwo).refusals.empty());
   EXPECT_EQ(scalar(out, "SELECT torque_out_p2p * 4 FROM v_s"), 5);
   EXPECT_EQ(scalar(out,
                    "SELECT count(*) FROM jobs j JOIN provenance p ON p.id = "
-                   "j.provenance_id WHERE p.git_commit = 'def5678'"),
+                   "j.provenance WHERE p.git_commit = 'def5678'"),
             1);
 }
 
@@ -203,11 +208,11 @@ TEST(Merge, ADifferentStudyDefinitionIsRefusedWithNothingWritten) {
   make_shard(dir.file("other.db"), make_study("t"), {5}, {});
   make_shard(dir.file("changed.db"), make_study("s", "sweep: other\n"), {0}, {});
   const std::string out = dir.file("out.db");
-  ASSERT_TRUE(merge_databases(out, {dir.file("a.db")}, Prefer::none).refusals.empty());
+  ASSERT_TRUE(merge_databases(out, {dir.file("a.db")}, Prefer::none, kTwo).refusals.empty());
   const std::string before = file_bytes(out);
 
   const MergeSummary s =
-      merge_databases(out, {dir.file("other.db"), dir.file("changed.db")}, Prefer::incoming);
+      merge_databases(out, {dir.file("other.db"), dir.file("changed.db")}, Prefer::incoming, kTwo);
   ASSERT_EQ(s.refusals.size(), 1u);
   EXPECT_NE(s.refusals[0].find("study 's' is defined differently"), std::string::npos)
       << s.refusals[0];
@@ -216,7 +221,7 @@ TEST(Merge, ADifferentStudyDefinitionIsRefusedWithNothingWritten) {
 
   // A new output is not left behind either.
   const std::string fresh = dir.file("fresh.db");
-  EXPECT_FALSE(merge_databases(fresh, {dir.file("a.db"), dir.file("changed.db")}, Prefer::none)
+  EXPECT_FALSE(merge_databases(fresh, {dir.file("a.db"), dir.file("changed.db")}, Prefer::none, kTwo)
                    .refusals.empty());
   EXPECT_FALSE(fs::exists(fresh));
 }
@@ -228,7 +233,7 @@ TEST(Merge, DifferentStudiesAndSharedJobsCombine) {
   make_shard(dir.file("b.db"), make_study("t-2", "sweep: t\n"), {0, 1, 2},
              {result(make_job(2), JobStatus::done, 3.0)});
   const std::string out = dir.file("out.db");
-  const MergeSummary s = merge_databases(out, {dir.file("a.db"), dir.file("b.db")}, Prefer::none);
+  const MergeSummary s = merge_databases(out, {dir.file("a.db"), dir.file("b.db")}, Prefer::none, kTwo);
   ASSERT_TRUE(s.refusals.empty());
   EXPECT_EQ(s.studies_added, 2);
   EXPECT_EQ(s.jobs_added, 3);

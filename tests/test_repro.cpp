@@ -44,7 +44,8 @@ class Repro : public ::testing::Test {
   }
   std::string first_job() {
     sql::Connection c(db_, sql::Open::read_only);
-    auto q = c.prepare("SELECT job FROM study_jobs ORDER BY idx LIMIT 1");
+    auto q = c.prepare(
+        "SELECT j.hash FROM study_jobs sj JOIN jobs j ON j.id = sj.job ORDER BY sj.idx LIMIT 1");
     q.step();
     return q.text(0);
   }
@@ -63,7 +64,8 @@ TEST_F(Repro, UntouchedDatabasePasses) {
 
 TEST_F(Repro, AlteredMetricIsDriftNamingJobAndMetric) {
   const std::string job = first_job();
-  exec("UPDATE metrics SET value = value * (1 + 1e-15) WHERE job = '" + job + "' AND name = 'torque_out_mean'");
+  const std::string row = " WHERE job = (SELECT id FROM jobs WHERE hash = '" + job + "')";
+  exec("UPDATE metrics SET torque_out_mean = torque_out_mean * (1 + 1e-15)" + row);
   Output o = run_cyclo("repro --db " + db_ + " -j 2");
   EXPECT_EQ(o.code, 1) << o.out;
   EXPECT_NE(o.out.find(job.substr(0, 16)), std::string::npos) << o.out;
@@ -72,7 +74,7 @@ TEST_F(Repro, AlteredMetricIsDriftNamingJobAndMetric) {
   // A tolerance lets such a change pass; counts never do.
   o = run_cyclo("repro --db " + db_ + " -j 2 --rtol 1e-12");
   EXPECT_EQ(o.code, 0) << o.out;
-  exec("UPDATE metrics SET value = value + 1 WHERE job = '" + job + "' AND name = 'steps'");
+  exec("UPDATE metrics SET steps = steps + 1" + row);
   o = run_cyclo("repro --db " + db_ + " -j 2 --rtol 1");
   EXPECT_EQ(o.code, 1) << o.out;
   EXPECT_NE(o.out.find("steps"), std::string::npos) << o.out;
@@ -80,7 +82,7 @@ TEST_F(Repro, AlteredMetricIsDriftNamingJobAndMetric) {
 
 TEST_F(Repro, AlteredStoredCaseIsDrift) {
   const std::string job = first_job();
-  exec("UPDATE jobs SET case_json = json_set(case_json, '$.contact.damping', 201) WHERE id = '" + job + "'");
+  exec("UPDATE jobs SET case_diff = json_set(case_diff, '$.contact.damping', 201) WHERE hash = '" + job + "'");
   const Output o = run_cyclo("repro --db " + db_ + " -j 2");
   EXPECT_EQ(o.code, 1) << o.out;
   EXPECT_NE(o.out.find(job.substr(0, 16)), std::string::npos) << o.out;
@@ -89,15 +91,15 @@ TEST_F(Repro, AlteredStoredCaseIsDrift) {
 }
 
 TEST_F(Repro, NullEqualsNullAndAgainstComparesDatabases) {
-  exec("UPDATE metrics SET value = NULL WHERE name = 'efficiency'");
+  exec("UPDATE metrics SET efficiency = NULL");
   const std::string other = db_ + ".other.db";
   fs::copy_file(db_, other, fs::copy_options::overwrite_existing);
   Output o = run_cyclo("repro --db " + db_ + " --against " + other);
   EXPECT_EQ(o.code, 0) << o.out;
-  exec("UPDATE jobs SET series_sha256 = 'x' WHERE id = '" + first_job() + "'");
+  exec("UPDATE jobs SET series_fingerprint = 'x' WHERE hash = '" + first_job() + "'");
   o = run_cyclo("repro --db " + db_ + " --against " + other);
   EXPECT_EQ(o.code, 1) << o.out;
-  EXPECT_NE(o.out.find("series_sha256"), std::string::npos) << o.out;
+  EXPECT_NE(o.out.find("series_fingerprint"), std::string::npos) << o.out;
 }
 
 TEST_F(Repro, SampleIsDeterministicForASeed) {
@@ -108,7 +110,7 @@ TEST_F(Repro, SampleIsDeterministicForASeed) {
   };
   EXPECT_TRUE(picked("7"));
   // Which jobs: alter one job's metric and see whether a seed's sample notices, twice alike.
-  exec("UPDATE metrics SET value = -1 WHERE name = 'torque_out_mean'");
+  exec("UPDATE metrics SET torque_out_mean = -1");
   for (const char* seed : {"1", "2", "3"}) {
     const Output a = run_cyclo("repro --db " + db_ + " --sample 2 --seed " + std::string(seed));
     const Output b = run_cyclo("repro --db " + db_ + " --sample 2 --seed " + std::string(seed));
@@ -138,7 +140,7 @@ TEST_F(Repro, AGoldenFileWithABadIndexIsExit2NamingTheLine) {
 }
 
 TEST_F(Repro, AJobIdThatIsNotAHashIsADamagedDatabase) {
-  exec("UPDATE jobs SET id = 'not-hex' WHERE id = '" + first_job() + "'");
+  exec("UPDATE jobs SET hash = 'not-hex' WHERE hash = '" + first_job() + "'");
   for (const std::string& args : {std::string(" --sample 1"), std::string(), " --against " + db_}) {
     const Output o = run_cyclo("repro --db " + db_ + args);
     EXPECT_EQ(o.code, 2) << args << ": " << o.out;
@@ -205,7 +207,7 @@ TEST_F(Repro, ADatabaseInAReadOnlyDirectoryIsRead) {
   fs::copy_file(db_, ro / "r1.db");
   {  // a copy taken while a writer is open: its last commit is still in the -wal only
     sql::Connection c(db_, sql::Open::read_write);
-    c.exec("PRAGMA wal_autocheckpoint = 0; UPDATE jobs SET host = 'later'");
+    c.exec("PRAGMA wal_autocheckpoint = 0; UPDATE jobs SET thread = 99");
     fs::copy_file(db_, ro / "w.db");
     fs::copy_file(db_ + "-wal", ro / "w.db-wal");
   }

@@ -1,6 +1,7 @@
 // The study runner end to end, through the cyclo command on real database files: jobs run
 // on threads, resume, survive SIGKILL, and give the same bits at any thread count.
 #include <fcntl.h>
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -16,6 +17,7 @@
 
 #include "db/results.h"
 #include "db/sqlite.h"
+#include "engine/simulate.h"
 #include "tests/command.h"
 
 namespace fs = std::filesystem;
@@ -64,12 +66,15 @@ class Runner : public ::testing::Test {
     return child;
   }
 
-  // (job, metric, value as text with all digits) of every stored metric, sorted.
+  // (job, metric, value in shortest round-trip form) of every stored metric, sorted.
   std::set<std::string> metric_rows(const std::string& path) {
     sql::Connection c(path, sql::Open::read_only);
-    auto q = c.prepare("SELECT job, name, quote(value) FROM metrics");
+    auto q = c.prepare("SELECT j.hash, m.* FROM metrics m JOIN jobs j ON j.id = m.job");
     std::set<std::string> rows;
-    while (q.step()) rows.insert(q.text(0) + " " + q.text(1) + " " + q.text(2));
+    while (q.step())
+      for (int i = 2; i < q.columns(); ++i)
+        rows.insert(q.text(0) + " " + q.column_name(i) + " " +
+                    (q.is_null(i) ? "NULL" : fmt::format("{}", q.real(i))));
     return rows;
   }
   long long count(const std::string& path, const std::string& sql) {
@@ -108,12 +113,12 @@ TEST_F(Runner, RunsEveryJobOnTwoThreadsAndResumes) {
   const Output first = cyclo("run " + study() + " --db " + db() + " -j 2");
   ASSERT_EQ(first.code, 0) << first.out;
   EXPECT_EQ(count(db(), "SELECT COUNT(*) FROM jobs WHERE status = 'done'"), 6);
-  EXPECT_EQ(count(db(), "SELECT COUNT(*) FROM study_jobs WHERE study = 'grid'"), 6);
+  EXPECT_EQ(count(db(), "SELECT COUNT(*) FROM v_grid"), 6);
   EXPECT_EQ(count(db(), "SELECT COUNT(DISTINCT job) FROM metrics"), 6);
-  // Every job has every metric, and the physics holds even in 20 ms: the output turns
-  // backwards at about 1/15 of the input once running (speed ratio negative).
-  EXPECT_EQ(count(db(), "SELECT COUNT(*) FROM metrics"), 6 * 27);
-  EXPECT_EQ(count(db(), "SELECT COUNT(*) FROM metrics WHERE name = 'steps' AND value = 2000"), 6);
+  // Every job has every metric.
+  EXPECT_EQ(count(db(), "SELECT COUNT(*) FROM v_grid WHERE steps = 2000 AND converged = 1 AND "
+                        "stale_metrics = 0"),
+            6);
   EXPECT_EQ(count(db(), "SELECT COUNT(*) FROM v_grid WHERE profile_points IN (1000, 2000) AND "
                         "contact_damping IN (200, 250, 300) AND status = 'done'"), 6);
 
@@ -129,11 +134,11 @@ TEST_F(Runner, SameBitsAtOneAndTwoThreads) {
   ASSERT_EQ(cyclo("run " + study() + " --db " + db("j1.db") + " -j 1").code, 0);
   ASSERT_EQ(cyclo("run " + study() + " --db " + db("j2.db") + " -j 2").code, 0);
   const auto a = metric_rows(db("j1.db")), b = metric_rows(db("j2.db"));
-  EXPECT_EQ(a.size(), 6u * 27);
+  EXPECT_EQ(a.size(), 6u * metric_names().size());
   EXPECT_EQ(a, b);
   auto hashes = [&](const std::string& path) {
     sql::Connection c(path, sql::Open::read_only);
-    auto q = c.prepare("SELECT id || series_sha256 FROM jobs ORDER BY id");
+    auto q = c.prepare("SELECT hash || series_fingerprint FROM jobs ORDER BY hash");
     std::vector<std::string> out;
     while (q.step()) out.push_back(q.text(0));
     return out;
@@ -170,7 +175,7 @@ TEST_F(Runner, KilledRunResumesWithNoDuplicateAndNoLoss) {
   ASSERT_EQ(resumed.code, 0) << resumed.out;
   EXPECT_EQ(count(db(), "SELECT COUNT(*) FROM jobs WHERE status = 'done'"), 8);
   EXPECT_EQ(count(db(), "SELECT COUNT(*) FROM study_jobs"), 8);
-  EXPECT_EQ(count(db(), "SELECT COUNT(*) FROM metrics"), 8 * 27);
+  EXPECT_EQ(count(db(), "SELECT COUNT(*) FROM metrics"), 8);
   // Every result stored before the kill is still there, unchanged.
   const auto all = metric_rows(db());
   for (const auto& row : kept) EXPECT_TRUE(all.count(row)) << row;
@@ -251,16 +256,16 @@ TEST_F(Runner, TwoSamplingsOfSharedJobsMeetAtTheFinerOne) {
 // --rerun-stale run keeps the channels stored before.
 TEST_F(Runner, ARunForTheTimeSeriesNeverReplacesTheStoredResult) {
   ASSERT_EQ(cyclo("run " + study("plain", "  - grid: {contact.damping: [200, 300]}\n") + " --db " + db()).code, 0);
-  exec("UPDATE jobs SET series_sha256 = 'another'");
+  exec("UPDATE jobs SET series_fingerprint = 'another'");
   const auto metrics = metric_rows(db());
   Output o = cyclo("run " + with_series("out", "{every: 50, channels: [torque_out]}") + " --db " + db());
   ASSERT_EQ(o.code, 0) << o.out;
   EXPECT_NE(o.out.find("gave other results than the stored ones"), std::string::npos) << o.out;
   EXPECT_EQ(count(db(), "SELECT COUNT(*) FROM timeseries"), 0);
-  EXPECT_EQ(count(db(), "SELECT COUNT(*) FROM jobs WHERE series_sha256 = 'another'"), 2);
+  EXPECT_EQ(count(db(), "SELECT COUNT(*) FROM jobs WHERE series_fingerprint = 'another'"), 2);
   EXPECT_EQ(metric_rows(db()), metrics);
 
-  exec("UPDATE jobs SET series_sha256 = NULL");  // recomputed below
+  exec("UPDATE jobs SET series_fingerprint = NULL");  // recomputed below
   exec("UPDATE provenance SET git_commit = 'an-older-commit'");
   o = cyclo("run " + with_series("out", "{every: 50, channels: [torque_out]}") + " --db " + db() +
             " --rerun-stale");

@@ -39,7 +39,7 @@ void expect_identical(const Case& c, double t_end) {
   const Series window = run(c, ContactSearch::window, t_end);
   const Series brute = run(c, ContactSearch::brute, t_end);
   ASSERT_EQ(window.result.termination, Termination::completed);
-  EXPECT_EQ(window.result.series_sha256, brute.result.series_sha256);
+  EXPECT_EQ(window.result.series_fingerprint, brute.result.series_fingerprint);
   ASSERT_EQ(window.rows.rows.size(), brute.rows.rows.size());
   for (size_t i = 0; i < window.rows.rows.size(); ++i)
     ASSERT_EQ(window.rows.rows[i], brute.rows.rows[i]) << "row " << i;

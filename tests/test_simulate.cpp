@@ -203,21 +203,21 @@ TEST(Recording, SinkGetsTheFirstEveryNthAndLastRow) {
 TEST(Determinism, SameModelSameBitsAlsoFromTwoThreads) {
   const auto model = build_model(short_case(0.02));
   const SimulationResult a = simulate(*model), b = simulate(*model);
-  EXPECT_EQ(a.series_sha256, b.series_sha256);
-  EXPECT_EQ(a.series_sha256.size(), 64u);
+  EXPECT_EQ(a.series_fingerprint, b.series_fingerprint);
+  EXPECT_EQ(a.series_fingerprint.size(), 64u);
   EXPECT_EQ(a.metrics, b.metrics);
   SimulationResult c, d;
   std::thread t1([&] { c = simulate(*model); });
   std::thread t2([&] { d = simulate(*model); });
   t1.join();
   t2.join();
-  EXPECT_EQ(c.series_sha256, a.series_sha256);
-  EXPECT_EQ(d.series_sha256, a.series_sha256);
+  EXPECT_EQ(c.series_fingerprint, a.series_fingerprint);
+  EXPECT_EQ(d.series_fingerprint, a.series_fingerprint);
   EXPECT_EQ(c.metrics, a.metrics);
   // A different case gives a different hash.
   Case other = short_case(0.02);
   other.contact.damping = 301.0;
-  EXPECT_NE(simulate(*build_model(other)).series_sha256, a.series_sha256);
+  EXPECT_NE(simulate(*build_model(other)).series_fingerprint, a.series_fingerprint);
 }
 
 TEST(Divergence, TwiceTheTimeStepDivergesWithinMilliseconds) {

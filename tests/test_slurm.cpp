@@ -77,15 +77,19 @@ std::vector<std::string> results(const fs::path& db) {
   cyclo::sql::Connection c(db.string(), cyclo::sql::Open::read_only);
   std::vector<std::string> rows;
   for (const char* q :
-       {"SELECT 'job', id, case_json, status, failure_reason, end_time, series_sha256 FROM jobs",
-        "SELECT 'metric', job, name, value FROM metrics",
-        "SELECT 'parameter', job, key, value FROM parameters",
-        "SELECT 'study_job', study, idx, job FROM study_jobs",
+       {"SELECT 'job', j.hash, coalesce(b.case_json, ''), j.case_diff, j.status, j.failure_reason, "
+        "j.end_time, j.series_fingerprint FROM jobs j LEFT JOIN cases b ON b.id = j.base",
+        "SELECT 'metric', j.hash, m.* FROM metrics m JOIN jobs j ON j.id = m.job",
+        "SELECT 'parameter', j.hash, k.name, p.value FROM parameters p JOIN jobs j ON j.id = "
+        "p.job JOIN keys k ON k.id = p.key",
+        "SELECT 'study_job', s.name, sj.idx, j.hash FROM study_jobs sj JOIN studies s ON s.id = "
+        "sj.study JOIN jobs j ON j.id = sj.job",
         "SELECT 'study', name, yaml_text, sets_json, case_text, definition_sha256 FROM studies"}) {
     auto s = c.prepare(q);
     while (s.step()) {
       std::string row;
       for (int i = 0; i < s.columns(); ++i) {
+        if (s.column_name(i) == "job") continue;  // an integer key, not the same in two files
         if (i) row += " | ";
         if (s.is_null(i))
           row += "NULL";
@@ -291,7 +295,7 @@ TEST_F(Slurm, ShardsMergedEqualTheStudyRunWhole) {
   EXPECT_EQ(results(merged), results(whole));
   EXPECT_EQ(count(merged, "SELECT COUNT(*) FROM metrics"),
             count(whole, "SELECT COUNT(*) FROM metrics"));
-  EXPECT_GT(count(merged, "SELECT COUNT(*) FROM metrics WHERE value IS NOT NULL"), 6);
+  EXPECT_EQ(count(merged, "SELECT COUNT(*) FROM metrics WHERE torque_out_mean IS NOT NULL"), 6);
 }
 
 // The generated scripts themselves, run by bash with the variables Slurm sets: every task,

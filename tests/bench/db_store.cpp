@@ -1,5 +1,5 @@
-// Time to store one job's result (27 metrics, 2 swept parameters, no time series) in a
-// results database on a real file in WAL mode: `bench_db_store [jobs] [directory]`.
+// Time to store one job's result (the engine's metrics, 2 swept parameters, no time series)
+// in a results database on a real file in WAL mode: `bench_db_store [jobs] [directory]`.
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -12,16 +12,16 @@
 #include <vector>
 
 #include "db/results.h"
+#include "engine/metrics.h"
 #include "engine/sha256.h"
+#include "runner/job.h"
 
 namespace {
 
 using namespace cyclo;
 
-constexpr int kMetrics = 27;
-
-std::vector<StudyJob> make_jobs(int n) {
-  std::vector<StudyJob> jobs;
+std::vector<JobLink> make_jobs(int n) {
+  std::vector<JobLink> jobs;
   for (int i = 0; i < n; ++i) {
     const std::string json = fmt::format("{{\"profile\":{{\"fd_step\":{},\"points\":{}}}}}", i, i);
     jobs.push_back({i,
@@ -33,15 +33,17 @@ std::vector<StudyJob> make_jobs(int n) {
   return jobs;
 }
 
-JobResult make_result(const StudyJob& job, const std::vector<std::string>& names) {
+JobResult make_result(const JobLink& job) {
   JobResult r;
   r.id = job.id;
   r.end_time = 0.5;
   r.started = "2026-01-01T00:00:00Z", r.finished = "2026-01-01T00:00:07Z";
   r.wall_time = 7.0;
   r.host = "bench";
-  r.series_sha256 = sha256_hex(job.id);
-  for (int k = 0; k < kMetrics; ++k) r.metrics.emplace_back(names[k], 0.1 * k + 1e-9 * job.index);
+  r.series_fingerprint = sha256_hex(job.id);
+  int k = 0;
+  for (const MetricDefinition& d : metric_table())
+    r.metrics.push_back({std::string(d.name), d.version, 0.1 * k++ + 1e-9 * job.index});
   return r;
 }
 
@@ -53,31 +55,24 @@ int main(int argc, char** argv) {
   const std::string path = (dir / "cyclo-bench-db-store.db").string();
   for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(path + suffix);
 
-  std::vector<std::string> names;
-  for (int k = 0; k < kMetrics; ++k) names.push_back(fmt::format("metric_{:02}", k));
-  const std::vector<StudyJob> jobs = make_jobs(n);
+  const std::vector<JobLink> jobs = make_jobs(n);
   std::vector<JobResult> results;
-  for (const auto& j : jobs) results.push_back(make_result(j, names));
+  for (const auto& j : jobs) results.push_back(make_result(j));
   Provenance provenance;
   provenance.version = "0.1.0", provenance.commit = "abc1234", provenance.host = "bench";
 
   std::vector<double> us;
   std::clock_t cpu = 0;  // the wall times include waiting for a shared machine's cores
   {
-    ResultsDb db(path, true);
-    db.put_study({"bench",
-                  "",
-                  "study: bench\n",
-                  "[]",
-                  "",
-                  "sha",
-                  {"profile.fd_step", "profile.points"},
-                  names},
-                 jobs, false);
+    ResultsDb db(path, Access::create, engine_definitions());
+    const long long study = db.put_study(
+        {"bench", "", "study: bench\n", "[]", "", "sha", {"profile.fd_step", "profile.points"}, "{}"},
+        false);
+    db.link_jobs(study, jobs, "{}");
     const std::clock_t cpu_start = std::clock();
     for (const JobResult& r : results) {
       const auto start = std::chrono::steady_clock::now();
-      db.store(r, provenance);
+      db.store(r, provenance, Holder{"bench", 1});
       us.push_back(
           std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start)
               .count());
@@ -90,8 +85,8 @@ int main(int argc, char** argv) {
   double sum = 0;
   for (double u : us) sum += u;
   std::printf(
-      "ResultsDb::store, %d jobs x (%d metrics, 2 parameters), WAL, synchronous=NORMAL, %s\n", n,
-      kMetrics, dir.c_str());
+      "ResultsDb::store, %d jobs x (%zu metrics, 2 parameters), WAL, synchronous=NORMAL, %s\n", n,
+      metric_table().size(), dir.c_str());
   std::printf("per job [us]: mean %.1f, median %.1f, p99 %.1f, max %.1f\n", sum / n,
               us[us.size() / 2], us[us.size() * 99 / 100], us.back());
   std::printf("per job [us]: CPU %.1f\n", 1e6 * static_cast<double>(cpu) / CLOCKS_PER_SEC / n);

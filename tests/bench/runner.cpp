@@ -19,6 +19,7 @@
 #include <spdlog/spdlog.h>
 
 #include "db/sqlite.h"
+#include "runner/job.h"
 #include "runner/runner.h"
 #include "runner/study.h"
 
@@ -68,11 +69,12 @@ struct StudyTimes {
 StudyTimes run_four(const std::string& study, const fs::path& db_path, int threads) {
   fs::remove(db_path);
   const Study s = load_study(study, std::vector<std::string>{});
-  ResultsDb db(db_path.string(), true);
+  ResultsDb db(db_path.string(), Access::create, engine_definitions());
   RunOptions o;
   o.threads = threads;
+  std::atomic<bool> stop{false};
   const auto t0 = Clock::now();
-  run_study(s, db, o);
+  run_study(s, db, o, stop);
   const double wall = seconds_since(t0);
   auto q = db.connection().prepare("SELECT SUM(wall_time) FROM jobs");
   q.step();

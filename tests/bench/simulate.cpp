@@ -110,7 +110,7 @@ int main(int argc, char** argv) {
   const size_t width = cyclo::channel_names(*model).size();
   const double hash = hash_seconds(steps, width);
   std::printf(
-      "\nseries_sha256 alone: %.3f s CPU for %.0f rows of %zu doubles (%.0f MB, %.0f MB/s),"
+      "\nseries_fingerprint alone: %.3f s CPU for %.0f rows of %zu doubles (%.0f MB, %.0f MB/s),"
       " %.0f%% of the N = 4000 window run\n",
       hash, steps + 1, width, (steps + 1) * width * 8 / 1e6, (steps + 1) * width * 8 / 1e6 / hash,
       100.0 * hash / cpu_4000);

@@ -110,22 +110,22 @@ rerun_time=$(date +%s.%N)
 "$cyclo" run "$src/studies/slurm_small.yaml" --db "$dir/local.db" -j 2
 
 dump() {
-  sqlite3 "$1" "SELECT id, status, case_json FROM jobs ORDER BY id;
-                SELECT job, name, printf('%!.20e', value) FROM metrics ORDER BY job, name;
-                SELECT study, idx, job FROM study_jobs ORDER BY study, idx;"
+  sqlite3 "$1" "SELECT j.hash, j.status, coalesce(b.case_json, ''), j.case_diff FROM jobs j
+                  LEFT JOIN cases b ON b.id = j.base ORDER BY j.hash;
+                SELECT idx, job, status FROM v_slurm_small ORDER BY idx;"
 }
 dump "$dir/results/merged.db" >"$dir/merged.txt"
 dump "$dir/local.db" >"$dir/local.txt"
 diff "$dir/local.txt" "$dir/merged.txt" >&2 || fail "the merged database differs from the local run"
 jobs=$(sqlite3 "$dir/results/merged.db" "SELECT COUNT(*) FROM jobs WHERE status = 'done'")
 [ "$jobs" -eq 6 ] || fail "$jobs jobs done in the merged database, expected 6"
-# Bit for bit: no (job, name, value) in one that is not in the other (SQL compares the doubles).
+# Bit for bit: no row of the study's view in one that is not in the other (SQL compares
+# the doubles).
 differ=$(sqlite3 "$dir/results/merged.db" "ATTACH '$dir/local.db' AS l;
-  SELECT (SELECT COUNT(*) FROM (SELECT job, name, value FROM metrics EXCEPT SELECT job, name, value FROM l.metrics))
-       + (SELECT COUNT(*) FROM (SELECT job, name, value FROM l.metrics EXCEPT SELECT job, name, value FROM metrics))
-       + (SELECT COUNT(*) FROM metrics) - (SELECT COUNT(*) FROM l.metrics);")
-[ "$differ" -eq 0 ] || fail "$differ metric rows differ between the merged and the local database"
-metrics=$(sqlite3 "$dir/results/merged.db" "SELECT COUNT(*) FROM metrics")
+  SELECT (SELECT COUNT(*) FROM (SELECT * FROM v_slurm_small EXCEPT SELECT * FROM l.v_slurm_small))
+       + (SELECT COUNT(*) FROM (SELECT * FROM l.v_slurm_small EXCEPT SELECT * FROM v_slurm_small));")
+[ "$differ" -eq 0 ] || fail "$differ rows of the study differ between the merged and the local database"
+metrics=$(sqlite3 "$dir/results/merged.db" "SELECT COUNT(*) * (SELECT COUNT(*) FROM metric_definitions) FROM metrics")
 
 end_time=$(date +%s.%N)
 seconds() { awk -v a="$1" -v b="$2" 'BEGIN { printf "%.1f", b - a }'; }
