@@ -13,6 +13,7 @@
 #include "engine/sha256.h"
 #include "runner/errors.h"
 #include "runner/splitmix.h"
+#include "runner/yaml_load.h"
 
 namespace cyclo {
 
@@ -279,9 +280,9 @@ void CaseBuilder::apply(const YAML::Node& map, const std::string& where, std::st
 void CaseBuilder::apply_text(const std::string& text, const std::string& file) {
   YAML::Node root;
   try {
-    root = YAML::Load(text);
+    root = load_yaml(text);
   } catch (const YAML::Exception& e) {
-    problem({file, e.mark.line + 1, e.mark.column + 1}, "not valid YAML: " + e.msg);
+    problem({file, e.mark.line + 1, e.mark.column + 1}, yaml_problem(e));
     return;
   }
   if (root.IsNull())  // no text, or only comments
@@ -299,9 +300,9 @@ void CaseBuilder::set_argument(std::string_view assignment) {
   }
   YAML::Node value;
   try {
-    value = YAML::Load(std::string(assignment.substr(eq + 1)));
+    value = load_yaml(std::string(assignment.substr(eq + 1)));
   } catch (const YAML::Exception& e) {
-    problem(origin, fmt::format("the value is not valid YAML: {}", e.msg));
+    problem(origin, "the value: " + yaml_problem(e));
     return;
   }
   const std::string_view key = assignment.substr(0, eq);

@@ -17,6 +17,7 @@
 #include "runner/errors.h"
 #include "runner/job.h"
 #include "runner/splitmix.h"
+#include "runner/yaml_load.h"
 
 namespace cyclo {
 
@@ -39,7 +40,7 @@ Tolerances load_tolerances(const std::string& path, Tolerance all) {
     return fmt::format("{}:{}:{}", path, node.Mark().line + 1, node.Mark().column + 1);
   };
   try {
-    const YAML::Node root = YAML::Load(text);
+    const YAML::Node root = load_yaml(text);
     if (!root.IsMap()) throw InputError(path + ": expected a map METRIC: {rtol: X, atol: Y}");
     const auto names = metric_names();
     for (const auto& item : root) {
@@ -69,7 +70,7 @@ Tolerances load_tolerances(const std::string& path, Tolerance all) {
       t.metric[name] = tol;
     }
   } catch (const YAML::Exception& e) {
-    throw InputError(fmt::format("{}:{}:{}: {}", path, e.mark.line + 1, e.mark.column + 1, e.msg));
+    throw InputError(fmt::format("{}:{}:{}: {}", path, e.mark.line + 1, e.mark.column + 1, yaml_problem(e)));
   }
   return t;
 }

@@ -16,6 +16,7 @@
 #include "runner/errors.h"
 #include "runner/splitmix.h"
 #include "runner/text.h"
+#include "runner/yaml_load.h"
 
 namespace cyclo {
 
@@ -614,10 +615,10 @@ Study load_study(const std::string& path, std::span<const std::string> sets, lon
   s.sets.assign(sets.begin(), sets.end());
   YAML::Node root;
   try {
-    root = YAML::Load(s.yaml_text);
+    root = load_yaml(s.yaml_text);
   } catch (const YAML::Exception& e) {
-    throw InputError(fmt::format("{}:{}:{}: not valid YAML: {}", path, e.mark.line + 1,
-                                 e.mark.column + 1, e.msg));
+    throw InputError(fmt::format("{}:{}:{}: {}", path, e.mark.line + 1, e.mark.column + 1,
+                                 yaml_problem(e)));
   }
   Problems p;
   if (!root.IsMap()) throw InputError(path + ": a study file is a YAML map (study:, case:, sweep:)");

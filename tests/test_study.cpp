@@ -421,3 +421,42 @@ TEST_F(StudyFile, ADirectoryOrEmptyFileAsTheCaseIsNamedAsSuch) {
     EXPECT_EQ(std::string(e.what()), dir_.string() + ": is a directory, expected a study file (YAML)");
   }
 }
+
+// Valid YAML beyond what cyclo reads is refused at once, with its place: an alias bomb (10
+// levels of 10 aliases, 10^10 nodes from 850 bytes, which the duplicate-key check walked for
+// minutes), an alias inside the node it names (a crash) and nesting deeper than 100 levels
+// (past yaml-cpp's own limit it said "not valid YAML: bad file"). The files are in
+// tests/fuzz/regressions, which the fuzz targets replay.
+TEST(StudyYaml, AliasBombsCyclesAndDeepNestingAreRefusedWithTheirPlace) {
+  const std::string dir = std::string(CYCLO_SOURCE_DIR) + "/tests/fuzz/regressions/";
+  const std::pair<std::string, std::string> cases[] = {
+      {"study_alias_bomb.yaml",
+       ":13:47: the file's aliases stand for more than 1000000 values, lists and maps in all "
+       "(this one for 111111); write the values out or use fewer aliases"},
+      {"study_alias_cycle.yaml",
+       ":5:11: an alias inside the node it names: the value would contain itself without end"},
+      {"study_deep_nesting.yaml", ":4:107: lists and maps nested deeper than 100 levels"},
+  };
+  for (const auto& [file, expect] : cases) {
+    try {
+      load_study(dir + file);
+      ADD_FAILURE() << file << " was read";
+    } catch (const InputError& e) {
+      EXPECT_EQ(std::string(e.what()), dir + file + expect);
+    }
+    const auto o = test::run_cyclo("expand " + dir + file);
+    EXPECT_EQ(o.code, 2) << file;
+    EXPECT_EQ(o.out, "cyclo: error: " + dir + file + expect + "\n");
+  }
+}
+
+TEST_F(StudyFile, AliasesWithinTheBoundsAreRead) {
+  // One list of values for two keys.
+  const Study s = load_study(write("  - zip: {contact.damping: &d [100, 200], contact.friction.mu: *d}\n"
+                                   "  - grid: {profile.points: *d}\n"));
+  const auto j = jobs(s);
+  ASSERT_EQ(j.size(), 4u);
+  EXPECT_EQ(j[1].value.contact.damping, 200);
+  EXPECT_EQ(j[1].value.contact.friction.mu, 200);
+  EXPECT_EQ(j[3].value.profile.points, 200);
+}
