@@ -166,6 +166,18 @@ std::vector<CaseProblem> validate(const Case& c) {
   check.gt("solver.dt_min", v.dt_min, 0);
   check.ge("solver.dt_max", v.dt_max, v.dt_min);
   check.ge("solver.t_end", v.t_end, v.dt);
+  static_assert(kMaxSteps == 1e10, "the messages below name it");
+  if (v.dt > 0 && !(v.t_end / v.dt <= kMaxSteps))
+    check.fail("solver.dt", fmt::format("solver.t_end / solver.dt = {:.3g} steps, more than the "
+                                        "1e10 a run may take: a larger solver.dt or a shorter "
+                                        "solver.t_end (got dt = {}, t_end = {})",
+                                        v.t_end / v.dt, v.dt, v.t_end));
+  if (v.integrator == Integrator::dopri5 && v.dt_min > 0 && !(v.t_end / v.dt_min <= kMaxSteps))
+    check.fail("solver.dt_min",
+               fmt::format("solver.t_end / solver.dt_min = {:.3g} steps of dopri5 at its "
+                           "smallest, more than the 1e10 a run may take: a larger "
+                           "solver.dt_min or a shorter solver.t_end (got dt_min = {}, t_end = {})",
+                           v.t_end / v.dt_min, v.dt_min, v.t_end));
   check.ge("solver.baumgarte.alpha", v.baumgarte.alpha, 0);
   check.ge("solver.baumgarte.beta", v.baumgarte.beta, 0);
 

@@ -125,6 +125,11 @@ struct BaumgarteOptions {
   double beta = 0.0;   // [1/s^2]
 };
 
+// The most steps a run may take: t_end / dt, and for dopri5 t_end / dt_min (its smallest
+// step). Far above any run that ends (1e10 paper-case steps are 30 hours), far below the
+// 2^63 a step count holds.
+constexpr double kMaxSteps = 1e10;
+
 struct SolverOptions {
   Integrator integrator = Integrator::rk2;
   double dt = 1.0e-5;  // [s] fixed step; first step of dopri5

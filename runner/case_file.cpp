@@ -3,6 +3,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <charconv>
 #include <cstring>
 #include <cmath>
 #include <filesystem>
@@ -41,22 +42,26 @@ template <class T>
 std::string convert(const YAML::Node& v, T& member) {
   double x = 0;
   if constexpr (std::is_same_v<T, double>) {
-    if (!read_number(v, x)) return "a number";
+    if (!read_number(v, x)) return number_expected(v, "a number");
     member = x;
   } else if constexpr (std::is_same_v<T, int>) {
-    if (!read_number(v, x) || x != std::floor(x) || std::fabs(x) > 2e9) return "an integer";
+    if (!read_number(v, x) || x != std::floor(x) || std::fabs(x) > 2e9)
+      return number_expected(v, "an integer");
     member = static_cast<int>(x);
   } else if constexpr (std::is_same_v<T, std::optional<double>>) {
     if (v.IsNull()) {  // a quoted "null" is a string
       member.reset();
     } else {
-      if (!read_number(v, x)) return "a number or null";
+      if (!read_number(v, x)) return number_expected(v, "a number or null");
       member = x;
     }
   } else if constexpr (std::is_same_v<T, std::array<double, 2>>) {
     double a = 0, b = 0;
     if (!v.IsSequence() || v.size() != 2 || !read_number(v[0], a) || !read_number(v[1], b))
-      return "a list of two numbers [begin, end]";
+      return v.IsSequence() && v.size() == 2
+                 ? number_expected(out_of_range_number(v[0]) ? v[0] : v[1],
+                                   "a list of two numbers [begin, end]")
+                 : "a list of two numbers [begin, end]";
     member = {a, b};
   } else {  // an enumeration
     auto names = enum_names(member);
@@ -135,8 +140,23 @@ std::optional<std::string> read_string(const YAML::Node& v) {
   return v.Scalar();
 }
 
-bool read_number(const YAML::Node& v, double& out) {
+bool out_of_range_number(const YAML::Node& v) {
   if (!v.IsScalar() || !is_plain_or_numeric(v)) return false;
+  std::string_view text = v.Scalar();
+  if (text.starts_with('+')) text.remove_prefix(1);
+  double x = 0;
+  const auto r = std::from_chars(text.data(), text.data() + text.size(), x);
+  return r.ec == std::errc::result_out_of_range && r.ptr == text.data() + text.size();
+}
+
+std::string number_expected(const YAML::Node& v, std::string_view what) {
+  if (!out_of_range_number(v)) return std::string(what);
+  return fmt::format("{} that a double holds (0, or a magnitude from 4.9e-324 to 1.8e308)", what);
+}
+
+bool read_number(const YAML::Node& v, double& out) {
+  // yaml-cpp refuses 1e400 but reads 1e-5000 as 0: both are out of range.
+  if (!v.IsScalar() || !is_plain_or_numeric(v) || out_of_range_number(v)) return false;
   try {
     out = v.as<double>();
     return true;

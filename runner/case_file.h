@@ -38,8 +38,13 @@ std::string describe(const YAML::Node& v);
 // The text of a scalar; nullopt for a list, a map or nothing (yaml-cpp would say "null").
 std::optional<std::string> read_string(const YAML::Node& v);
 // A number written as one: a scalar without quotes or a !!str tag ("600" and !!str 600 are
-// strings). yaml-cpp also takes .inf and .nan, which validate() then refuses.
+// strings). yaml-cpp also takes .inf and .nan, which validate() then refuses. A number
+// beyond a double's range is not read: 1e400 (infinite), nor a nonzero 1e-5000 (0).
 bool read_number(const YAML::Node& v, double& out);
+// Whether `v` is a number written beyond a double's range (see read_number).
+bool out_of_range_number(const YAML::Node& v);
+// `what` a value expects ("a number"), with the range of a double when `v` is beyond it.
+std::string number_expected(const YAML::Node& v, std::string_view what);
 // The same for a whole number that fits a long long.
 bool read_integer(const YAML::Node& v, long long& out);
 // The closest of `names` to a misspelt one, or "" when none is close.

@@ -194,7 +194,11 @@ class StudyParser {
     double a = 0, b = 0, c = 0;
     if (!args.IsSequence() || args.size() != 3 || !read_number(args[0], a) ||
         !read_number(args[1], b) || !read_number(args[2], c)) {
-      p_.add(o, fmt::format("{}: {} expects three numbers", name, kind));
+      std::string expected = "three numbers";  // said with a double's range where one is beyond it
+      if (args.IsSequence())
+        for (const auto& arg : args)
+          if (out_of_range_number(arg)) expected = number_expected(arg, "three numbers");
+      p_.add(o, fmt::format("{}: {} expects {}", name, kind, expected));
       return;
     }
     if (!is_numeric_key(k)) {

@@ -3,6 +3,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <filesystem>
+#include <fmt/format.h>
 #include <fstream>
 #include <string>
 
@@ -176,6 +177,104 @@ TEST(CaseErrors, SetArgumentsAreNamedInMessages) {
   EXPECT_NE(error_of("{}", {"profile.pionts=5"}).find("did you mean profile.points?"),
             std::string::npos);
   EXPECT_NE(error_of("{}", {"profile.points"}).find("expected KEY=VALUE"), std::string::npos);
+}
+
+// A run counts its steps in a long: t_end / dt above 2^63 was undefined behaviour (dt =
+// 1e-300 took one giant step). At most kMaxSteps = 1e10 steps, and for dopri5 t_end /
+// dt_min too, its smallest step.
+TEST(CaseErrors, StepCountsAboveTheMaximumAreRefusedNamingBothKeys) {
+  EXPECT_EQ(kMaxSteps, 1e10);
+  std::string e = error_of("solver: {t_end: 0.02}", {"solver.dt=1e-300"});
+  EXPECT_NE(e.find("--set solver.dt=1e-300: solver.dt: solver.t_end / solver.dt = 2e+298 steps, "
+                   "more than the 1e10 a run may take: a larger solver.dt or a shorter "
+                   "solver.t_end (got dt = 1e-300, t_end = 0.02)"),
+            std::string::npos)
+      << e;
+  e = error_of("solver:\n  t_end: 2\n  dt: 1.9e-10\n");
+  EXPECT_NE(e.find("case.yaml:3:7: solver.dt: solver.t_end / solver.dt = 1.05e+10 steps"),
+            std::string::npos)
+      << e;
+  EXPECT_EQ(error_of("solver: {t_end: 1, dt: 1.0000001e-10, integrator: rk4}"), "");
+  e = error_of("solver: {integrator: dopri5, dt_min: 1.0e-12}");
+  EXPECT_NE(e.find("case.yaml:1:38: solver.dt_min: solver.t_end / solver.dt_min = 5e+11 steps of "
+                   "dopri5 at its smallest"),
+            std::string::npos)
+      << e;
+  EXPECT_EQ(error_of("solver: {dt_min: 1.0e-12}"), "");  // a fixed step never goes below dt
+  EXPECT_EQ(error_of("solver: {integrator: dopri5, dt_min: 1.0e-10}"), "");
+}
+
+// yaml-cpp refused 1e400 but read 1e-5000 as 0: both are beyond a double, and refused
+// naming the key; 0 written as such and subnormal numbers are numbers.
+TEST(CaseErrors, NumbersBeyondADoubleAreRefusedNamingTheKey) {
+  const std::string range = "that a double holds (0, or a magnitude from 4.9e-324 to 1.8e308)";
+  for (const char* v : {"1e-5000", "1e400", "-1e400", "+1e-400", "-2e-324"}) {
+    const std::string e = error_of(fmt::format("contact:\n  damping: {}\n", v));
+    EXPECT_NE(e.find(fmt::format("case.yaml:2:12: contact.damping: expected a number {}, got "
+                                 "\"{}\"", range, v)),
+              std::string::npos)
+        << v << " gave: " << e;
+  }
+  std::string e = error_of("{}", {"contact.damping=1e-5000"});
+  EXPECT_NE(e.find("--set contact.damping=1e-5000: contact.damping: expected a number " + range),
+            std::string::npos)
+      << e;
+  e = error_of("stiffness: {k_min: 1e-999}");
+  EXPECT_NE(e.find("stiffness.k_min: expected a number or null " + range), std::string::npos) << e;
+  e = error_of("profile: {points: 1e-999}");
+  EXPECT_NE(e.find("profile.points: expected an integer " + range), std::string::npos) << e;
+  e = error_of("metrics: {window: [0, 1e-999]}");
+  EXPECT_NE(e.find("metrics.window: expected a list of two numbers [begin, end] " + range),
+            std::string::npos)
+      << e;
+  EXPECT_EQ(error_of("contact: {damping: 0e-5000}"), "");
+  EXPECT_EQ(error_of("contact: {damping: 1e-320}"), "");
+  EXPECT_EQ(error_of("contact: {damping: -0.0}"), "");
+}
+
+// Valid YAML beyond what cyclo reads is refused at once, with its place: an alias bomb (10
+// levels of 10 aliases, 10^10 nodes once expanded), an alias inside the node it names (a
+// tree without end) and nesting deeper than 100 levels (yaml-cpp said "bad file" past its
+// own limit). The files are in tests/fuzz/regressions, which the fuzz targets replay.
+TEST(CaseErrors, AliasBombsCyclesAndDeepNestingAreRefusedWithTheirPlace) {
+  const std::string dir = std::string(CYCLO_SOURCE_DIR) + "/tests/fuzz/regressions/";
+  const std::pair<std::string, std::string> cases[] = {
+      {"case_alias_bomb.yaml",
+       ":9:45: the file's aliases stand for more than 1000000 values, lists and maps in all "
+       "(this one for 111111); write the values out or use fewer aliases"},
+      {"case_alias_cycle.yaml",
+       ":3:13: an alias inside the node it names: the value would contain itself without end"},
+      {"case_deep_nesting.yaml", ":2:406: lists and maps nested deeper than 100 levels"},
+  };
+  for (const auto& [file, expect] : cases) {
+    try {
+      load_case(dir + file);
+      ADD_FAILURE() << file << " was read";
+    } catch (const InputError& e) {
+      EXPECT_EQ(std::string(e.what()), dir + file + expect);
+    }
+  }
+  // The same in --set values.
+  const std::string deep = std::string(101, '[') + std::string(101, ']');
+  EXPECT_NE(error_of("{}", {"metrics.window=" + deep})
+                .find("--set metrics.window=[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[["),
+            std::string::npos);
+  EXPECT_NE(error_of("{}", {"metrics.window=" + deep})
+                .find(": the value: lists and maps nested deeper than 100 levels"),
+            std::string::npos)
+      << error_of("{}", {"metrics.window=" + deep});
+  EXPECT_NE(error_of("{}", {"profile=&a {points: *a}"})
+                .find("the value: an alias inside the node it names"),
+            std::string::npos);
+  // 100 levels, and aliases standing for fewer nodes, are read.
+  const std::string hundred = std::string(99, '[') + std::string(99, ']');
+  EXPECT_NE(error_of("{}", {"metrics.window=" + hundred}).find("expected a list of two numbers"),
+            std::string::npos);
+  EXPECT_EQ(error_of("solver: {dt: &h 2.0e-5, dt_max: *h}"), "");
+  // The command says the same, exit 2.
+  const auto o = test::run_cyclo("profile " + dir + "case_alias_bomb.yaml -o /dev/null");
+  EXPECT_EQ(o.code, 2);
+  EXPECT_EQ(o.out, "cyclo: error: " + dir + "case_alias_bomb.yaml" + cases[0].second + "\n");
 }
 
 TEST(CaseErrors, MissingFileAndBadYamlAreInputErrors) {

@@ -460,3 +460,18 @@ TEST_F(StudyFile, AliasesWithinTheBoundsAreRead) {
   EXPECT_EQ(j[1].value.contact.friction.mu, 200);
   EXPECT_EQ(j[3].value.profile.points, 200);
 }
+
+TEST_F(StudyFile, SweepNumbersBeyondADoubleAreRefusedWithTheirPlace) {
+  const std::string range = "that a double holds (0, or a magnitude from 4.9e-324 to 1.8e308)";
+  std::string e = error("  - grid: {contact.damping: [300, 1.0e-5000]}\n");
+  EXPECT_NE(e.find("study.yaml:4:35: contact.damping: expected a number " + range +
+                   ", got \"1.0e-5000\""),
+            std::string::npos)
+      << e;
+  e = error("  - grid: {contact.damping: {linspace: [1e-999, 300, 3]}}\n");
+  EXPECT_NE(e.find("study.yaml:4:40: contact.damping: linspace expects three numbers " + range),
+            std::string::npos)
+      << e;
+  e = error("  - list: [{solver.dt: 1e400}]\n");
+  EXPECT_NE(e.find("study.yaml:4:24: solver.dt: expected a number " + range), std::string::npos) << e;
+}
