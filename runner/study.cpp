@@ -3,6 +3,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <filesystem>
 #include <fmt/format.h>
@@ -75,6 +76,27 @@ double unit_random(uint64_t seed, uint64_t var, uint64_t i) {
 double log_lerp(double a, double b, double u) {
   return dm::exp(dm::log(a) + u * (dm::log(b) - dm::log(a)));
 }
+
+}  // namespace
+
+double typed_decimal(double x) {
+  // x rounded to `digits` significant digits, when that lies within 1e-12 relative of x.
+  auto near = [x](int digits) -> std::optional<double> {
+    char buf[40];
+    const auto end = fmt::format_to_n(buf, sizeof buf, "{:.{}e}", x, digits - 1).out;
+    double y = 0;
+    if (std::from_chars(buf, end, y).ec != std::errc() || !(std::fabs(y - x) <= 1e-12 * std::fabs(x)))
+      return std::nullopt;
+    return y;
+  };
+  // The nearest 8-digit decimal is at least as close as any shorter one (which is an 8-digit
+  // decimal too): when it is not near, none is, and a value such as 1/3 costs one format.
+  if (!std::isfinite(x) || x == 0 || !near(8)) return x;
+  for (int digits = 1;; ++digits)
+    if (const auto y = near(digits)) return *y;
+}
+
+namespace {
 
 class StudyParser {
  public:
@@ -213,7 +235,7 @@ class StudyParser {
       }
       if (!fits(std::ceil((b - a) / c), o, name, "range")) return;
       for (long long i = 0;; ++i) {
-        const double x = a + static_cast<double>(i) * c;
+        const double x = typed_decimal(a + static_cast<double>(i) * c);
         if (c > 0 ? x >= b : x <= b) break;
         push(number(k, name, x, o));
       }
@@ -231,7 +253,7 @@ class StudyParser {
     }
     for (long long i = 0; i < n; ++i) {
       const double u = n == 1 ? 0.0 : static_cast<double>(i) / static_cast<double>(n - 1);
-      double x = kind == "linspace" ? a + (b - a) * u : log_lerp(a, b, u);
+      double x = typed_decimal(kind == "linspace" ? a + (b - a) * u : log_lerp(a, b, u));
       if (i == n - 1 && n > 1) x = b;  // the end is exact
       if (i == 0) x = a;
       push(number(k, name, x, o));
@@ -349,7 +371,7 @@ class StudyParser {
       }
       for (int sign : {+1, -1})
         for (long long j = 1; j <= static_cast<long long>(count); ++j) {
-          auto a = number(k, name, *x0 + static_cast<double>(sign * j) * step, o);
+          auto a = number(k, name, typed_decimal(*x0 + static_cast<double>(sign * j) * step), o);
           if (!a) continue;
           std::vector<Assignment> e = center;
           for (auto& x : e)

@@ -17,7 +17,8 @@
 //   db: results.db                  # optional, relative to the current directory
 //
 // VALUES: a list, a single value, {linspace: [a, b, n]}, {logspace: [a, b, n]} (values, not
-// exponents) or {range: [start, stop, step]} (stop excluded).
+// exponents) or {range: [start, stop, step]} (stop excluded). Generated values are the
+// decimals a user would have typed where they lie that close (typed_decimal).
 #pragma once
 
 #include <cstdint>
@@ -89,6 +90,12 @@ struct Study {
 // bounds raw_size().
 Study load_study(const std::string& path, std::span<const std::string> sets = {},
                  long long max_jobs = 1'000'000);
+
+// A generated value as a user would have typed it: the shortest decimal of at most 8
+// significant digits within 1e-12 relative of x (logspace's 0.010000000000000005 is 0.01,
+// 0.1 + 2 * 0.1 is 0.3), else x itself (1/3 stays 0.3333333333333333). Deterministic: the
+// candidates are fmt's correctly rounded digits read back by from_chars.
+double typed_decimal(double x);
 
 struct Job {
   long long index = 0;  // among the study's unique jobs

@@ -89,11 +89,50 @@ TEST_F(StudyFile, GeneratorsGiveTheirValues) {
   ASSERT_EQ(j.size(), 5u);
   const double expect[] = {1e-4, 1e-3, 1e-2, 1e-1, 1.0};
   for (int i = 0; i < 5; ++i) {
-    EXPECT_NEAR(j[i].value.profile.fd_step, expect[i], 1e-15 * expect[i] * 4) << i;
+    // The decimals typed, exactly: exp/log alone give 0.010000000000000005 for 1e-2, which
+    // `WHERE profile_fd_step = 0.01` would not find.
+    EXPECT_EQ(j[i].value.profile.fd_step, expect[i]) << i;
     EXPECT_EQ(j[i].value.profile.points, 1000 * (i + 1));
   }
-  EXPECT_EQ(j[0].value.profile.fd_step, 1e-4);  // ends are exact
-  EXPECT_EQ(j[4].value.profile.fd_step, 1.0);
+}
+
+// A generated value within 1e-12 relative of a decimal of at most 8 significant digits is
+// that decimal; any other value is left as computed.
+TEST(TypedDecimal, GeneratedValuesAreTheDecimalsAUserTypes) {
+  EXPECT_EQ(typed_decimal(0.010000000000000005), 0.01);  // logspace [1e-4, 1, 5], before
+  EXPECT_EQ(typed_decimal(0.0010000000000000002), 0.001);
+  EXPECT_EQ(typed_decimal(0.10000000000000006), 0.1);
+  EXPECT_EQ(typed_decimal(0.1 + 2 * 0.1), 0.3);  // 0.30000000000000004
+  EXPECT_EQ(typed_decimal(-(0.1 + 2 * 0.1)), -0.3);
+  EXPECT_EQ(typed_decimal(300.00000000000006), 300);
+  EXPECT_EQ(typed_decimal(12345678 * (1 + 4e-13)), 12345678);  // 8 digits
+  EXPECT_EQ(typed_decimal(1.2345678e-7 * (1 + 4e-13)), 1.2345678e-7);
+  // No decimal that short is that close: the value stays, bit for bit.
+  for (double x : {1.0 / 3, 4.0 / 3, 1.0 / 6, 2.0 / 7, 123456789.0, 1.23456789,
+                   0.3 * (1 + 1e-11), 0.3 * (1 - 1e-11), 5e-324, 1.7976931348623157e308})
+    EXPECT_EQ(typed_decimal(x), x) << x;
+  EXPECT_EQ(typed_decimal(0.0), 0.0);
+  EXPECT_TRUE(std::isinf(typed_decimal(INFINITY)));
+}
+
+TEST_F(StudyFile, LinspaceRangeAndCenteredGiveTypedDecimals) {
+  auto values = [&](const std::string& block) {
+    std::vector<double> d;
+    for (const auto& j : jobs(load_study(write(block)))) d.push_back(j.value.contact.damping);
+    return d;
+  };
+  using V = std::vector<double>;
+  // Computed, these are 0.30000000000000004; 0.09999999999999999, 0.19999999999999998,
+  // 0.39999999999999997; 0.19999999999999998, 0.09999999999999998.
+  EXPECT_EQ(values("  - grid: {contact.damping: {range: [0.1, 0.5, 0.1]}}\n"), (V{0.1, 0.2, 0.3, 0.4}));
+  EXPECT_EQ(values("  - grid: {contact.damping: {linspace: [0, 0.7, 8]}}\n"),
+            (V{0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7}));
+  EXPECT_EQ(values("  - centered: {center: {contact.damping: 0.3}, steps: {contact.damping: [0.1, 2]}}\n"),
+            (V{0.3, 0.4, 0.5, 0.2, 0.1}));
+  // range's stop is excluded as the decimal: 0.7 + 2 * 0.1 = 0.8999999999999999 is 0.9.
+  EXPECT_EQ(values("  - grid: {contact.damping: {range: [0.7, 0.9, 0.1]}}\n"), (V{0.7, 0.8}));
+  // Thirds are no short decimal: they stay as computed.
+  EXPECT_EQ(values("  - grid: {contact.damping: {linspace: [0, 1, 4]}}\n"), (V{0, 1.0 / 3, 2.0 / 3, 1}));
 }
 
 TEST_F(StudyFile, ListCenteredAndRandomBlocks) {
