@@ -5,17 +5,21 @@
 #include <algorithm>
 #include <charconv>
 #include <cerrno>
+#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fmt/format.h>
 #include <iostream>
+#include <sstream>
+#include <system_error>
 #include <vector>
 
 #include "runner/build_info.h"
 #include "runner/commands.h"
 #include "runner/errors.h"
+#include "runner/output_file.h"
 
 namespace cyclo {
 
@@ -75,7 +79,28 @@ CLI::Validator integer_in(long long lo, long long hi) {
 
 namespace {
 
+// Standard output that cannot take what a command writes. A closed pipe (`cyclo expand
+// STUDY | head`) ends the command quietly with exit 0: the reader has all it wanted. Any
+// other error (a full disk) is exit 2.
+int stdout_failed(int error) {
+  if (error == EPIPE) return kExitOk;
+  std::cerr << "cyclo: error: standard output: cannot write: " << std::strerror(error) << "\n";
+  return kExitBadInput;
+}
+
+// CLI11's help or version text, written as every result is (a full disk is an error).
+int exit_with_text(const CLI::App& app, const CLI::Error& e) {
+  std::ostringstream out, err;
+  const int code = app.exit(e, out, err);
+  std::cerr << err.str();
+  write_stdout(out.str());
+  return code;
+}
+
 int run_cli_unguarded(int argc, char** argv) {
+  // A closed pipe makes writes fail with EPIPE, seen where they fail, rather than kill the
+  // process (exit 141); children get the default back (cmd_slurm's popen).
+  std::signal(SIGPIPE, SIG_IGN);
   CLI::App app{
       "cyclo: dynamics of cycloidal gearboxes.\n"
       "Simulates the multibody model of a cycloidal gearbox (Hertz-type contact on a\n"
@@ -119,11 +144,11 @@ int run_cli_unguarded(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
-    return app.exit(e);
+    return exit_with_text(app, e);
   } catch (const CLI::CallForAllHelp& e) {
-    return app.exit(e);
+    return exit_with_text(app, e);
   } catch (const CLI::CallForVersion& e) {
-    return app.exit(e);
+    return exit_with_text(app, e);
   } catch (const CLI::ParseError& e) {
     std::cerr << "cyclo: " << e.what() << "\n\n";
     // The usage of the command that was being parsed, or of cyclo itself.
@@ -136,10 +161,7 @@ int run_cli_unguarded(int argc, char** argv) {
   setup_logging(log_level);
   const int code = action ? action() : kExitBadInput;
   // What fmt::print wrote (summaries, reports) must have reached its destination.
-  if (std::fflush(stdout) != 0) {
-    std::cerr << "cyclo: error: standard output: cannot write: " << std::strerror(errno) << "\n";
-    return kExitBadInput;
-  }
+  if (std::fflush(stdout) != 0) return stdout_failed(errno);
   return code;
 }
 
@@ -149,6 +171,8 @@ int run_cli_unguarded(int argc, char** argv) {
 int run_cli(int argc, char** argv) {
   try {
     return run_cli_unguarded(argc, argv);
+  } catch (const StdoutError& e) {
+    return stdout_failed(e.error);
   } catch (const InputError& e) {
     std::cerr << "cyclo: error: " << e.what() << "\n";
     return kExitBadInput;
@@ -156,6 +180,9 @@ int run_cli(int argc, char** argv) {
     std::cerr << "cyclo: error: " << e.what() << "\n";
     return kExitBadInput;
   } catch (const std::exception& e) {
+    // fmt::print throws std::system_error when standard output fails.
+    if (const auto* s = dynamic_cast<const std::system_error*>(&e); s && std::ferror(stdout))
+      return stdout_failed(s->code().value());
     std::cerr << "cyclo: internal error: " << e.what() << " (please report)\n";
     return 1;
   }

@@ -3,11 +3,11 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fmt/format.h>
-#include <fstream>
 
 #include "db/json.h"
 #include "engine/simulate.h"
@@ -28,14 +28,13 @@ struct SimulateArgs {
 };
 
 // Streams rows to DIR/timeseries.csv as they come (a long run's series need not fit in
-// memory), numbers in shortest round-trip form.
+// memory), numbers in shortest round-trip form, into the temporary file of an OutputFile;
+// a failed write (a full disk) stops the run.
 class CsvSeries : public SeriesSink {
  public:
-  explicit CsvSeries(const std::string& path) : path_(path), out_(path, std::ios::trunc) {
-    if (!out_) throw InputError(fmt::format("{}: cannot write the file", path));
-  }
+  CsvSeries(OutputFile& out, std::atomic<bool>& stop) : out_(out), stop_(stop) {}
   void columns(std::span<const std::string> names) override {
-    out_ << fmt::format("{}\n", fmt::join(names, ","));
+    out_.write(fmt::format("{}\n", fmt::join(names, ",")));
   }
   void row(std::span<const double> values) override {
     buf_.clear();
@@ -44,16 +43,13 @@ class CsvSeries : public SeriesSink {
       fmt::format_to(std::back_inserter(buf_), "{}", values[i]);
     }
     buf_.push_back('\n');
-    out_.write(buf_.data(), static_cast<std::streamsize>(buf_.size()));
-  }
-  void close() {
-    out_.close();
-    if (!out_) throw InputError(fmt::format("{}: cannot write the file", path_));
+    out_.write(std::string_view(buf_.data(), buf_.size()));
+    if (out_.failed()) stop_ = true;
   }
 
  private:
-  std::string path_;
-  std::ofstream out_;
+  OutputFile& out_;
+  std::atomic<bool>& stop_;
   fmt::memory_buffer buf_;
 };
 
@@ -74,11 +70,16 @@ int run_simulate(const SimulateArgs& a) {
   std::error_code ec;
   std::filesystem::create_directories(a.out_dir, ec);
   if (ec) throw InputError(fmt::format("{}: cannot create the directory: {}", a.out_dir, ec.message()));
-  CsvSeries csv(a.out_dir + "/timeseries.csv");
+  // Both files are written beside their old versions and put in place together at the end:
+  // a failed run leaves the previous pair whole.
+  OutputFile csv_file(a.out_dir + "/timeseries.csv"), json_file(a.out_dir + "/metrics.json");
+  std::atomic<bool> write_failed = false;
+  CsvSeries csv(csv_file, write_failed);
 
   RunControl control;
   control.every = c.output.every;
   control.sink = &csv;
+  control.stop = &write_failed;
   const auto start = std::chrono::steady_clock::now();
   const bool show = !a.quiet && isatty(STDERR_FILENO);
   bool drawn = false;
@@ -94,7 +95,7 @@ int run_simulate(const SimulateArgs& a) {
     };
   const SimulationResult r = simulate(*build_model(c), control);
   if (drawn) fmt::print(stderr, "\n");
-  csv.close();
+  if (write_failed) csv_file.close();  // throws, naming the file and why
 
   const auto names = metric_names();
   std::string json = "{\n  \"metrics\": {\n";
@@ -107,7 +108,11 @@ int run_simulate(const SimulateArgs& a) {
       termination_name(r.termination),
       r.failure_reason.empty() ? "null" : json_quote(r.failure_reason), r.end_time, r.wall_time,
       r.series_sha256, job_hash(c), case_json(c, false));
-  write_output(a.out_dir + "/metrics.json", json);
+  json_file.write(json);
+  csv_file.close();
+  json_file.close();
+  csv_file.commit();
+  json_file.commit();
 
   std::string table;
   for (size_t i = 0; i < names.size(); ++i)

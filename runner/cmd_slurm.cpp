@@ -12,6 +12,7 @@
 #include <algorithm>
 #include <array>
 #include <cctype>
+#include <csignal>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -312,7 +313,10 @@ Plan make_plan(const SlurmArgs& a) {
 
 // Runs `command` through the shell; returns its exit status and standard output.
 std::pair<int, std::string> capture(const std::string& command) {
+  // The shell and sbatch get the default SIGPIPE back (cyclo ignores it: runner/cli.cpp).
+  const auto sigpipe = std::signal(SIGPIPE, SIG_DFL);
   FILE* f = popen(command.c_str(), "r");
+  std::signal(SIGPIPE, sigpipe);
   if (!f) throw InputError("cannot run " + command);
   std::string out;
   std::array<char, 4096> buf;

@@ -31,12 +31,6 @@ bool write_all(int fd, std::string_view text) {
   return true;
 }
 
-void write_stdout(std::string_view text) {
-  // Whatever stdio still buffers goes first, in order.
-  if (std::fflush(stdout) != 0 || !write_all(STDOUT_FILENO, text))
-    throw InputError(fmt::format("standard output: cannot write: {}", std::strerror(errno)));
-}
-
 constexpr char kSqliteHeader[16] = {'S', 'Q', 'L', 'i', 't', 'e', ' ', 'f',
                                     'o', 'r', 'm', 'a', 't', ' ', '3', '\0'};
 
@@ -73,19 +67,22 @@ fs::path resolve_target(const std::string& path) {
   throw InputError(fmt::format("{}: cannot write the file: {}", path, std::strerror(ELOOP)));
 }
 
-// A FIFO or a device: written in place, as a shell's `>` would (never replaced).
-void write_in_place(const std::string& path, std::string_view text) {
-  const int fd = ::open(path.c_str(), O_WRONLY | O_CLOEXEC | O_NOCTTY);
-  if (fd < 0) throw InputError(fmt::format("{}: cannot write the file: {}", path, std::strerror(errno)));
-  int err = write_all(fd, text) ? 0 : errno;
-  if (::close(fd) != 0 && !err) err = errno;
-  if (err) throw InputError(fmt::format("{}: cannot write the file: {}", path, std::strerror(err)));
-}
-
 }  // namespace
 
-void write_output(const std::string& path, std::string_view text) {
-  if (path.empty() || path == "-") return write_stdout(text);
+StdoutError::StdoutError(int err)
+    : std::runtime_error(fmt::format("standard output: cannot write: {}", std::strerror(err))),
+      error(err) {}
+
+void write_stdout(std::string_view text) {
+  // Whatever stdio still buffers goes first, in order.
+  if (std::fflush(stdout) != 0 || !write_all(STDOUT_FILENO, text)) throw StdoutError(errno);
+}
+
+OutputFile::OutputFile(const std::string& path) : path_(path) {
+  if (path.empty() || path == "-") {
+    fd_ = STDOUT_FILENO;
+    return;
+  }
   if (path.ends_with('/'))
     throw InputError(fmt::format("{}: a directory, expected the path of a file to write", path));
   struct stat st;
@@ -94,27 +91,32 @@ void write_output(const std::string& path, std::string_view text) {
     throw InputError(fmt::format("cannot access {}: {}", path, std::strerror(errno)));
   if (exists && S_ISDIR(st.st_mode))
     throw InputError(fmt::format("{}: a directory, expected the path of a file to write", path));
-  // A FIFO or a device (/dev/null, /dev/stdout on a terminal or pipe) is opened by its own
-  // name: magic links such as /proc/self/fd/1 name no path to resolve.
-  if (exists && (S_ISFIFO(st.st_mode) || S_ISCHR(st.st_mode)))
-    return write_in_place(path, text);
+  // A FIFO or a device (/dev/null, /dev/stdout on a terminal or pipe) is written in place,
+  // as a shell's `>` would, opened by its own name: magic links such as /proc/self/fd/1
+  // name no path to resolve.
+  if (exists && (S_ISFIFO(st.st_mode) || S_ISCHR(st.st_mode))) {
+    fd_ = ::open(path.c_str(), O_WRONLY | O_CLOEXEC | O_NOCTTY);
+    if (fd_ < 0)
+      throw InputError(fmt::format("{}: cannot write the file: {}", path, std::strerror(errno)));
+    return;
+  }
   if (exists && !S_ISREG(st.st_mode))
     throw InputError(fmt::format(
         "{}: not a regular file, FIFO or character device; name a file to write", path));
   // The file meant, symlinks followed: the temporary file goes beside it, and the link stays.
-  std::string target;
   if (exists) {
     std::error_code ec;
-    target = fs::canonical(path, ec).string();
+    target_ = fs::canonical(path, ec).string();
     if (ec) throw InputError(fmt::format("cannot access {}: {}", path, ec.message()));
   } else {
-    target = resolve_target(path).string();
+    target_ = resolve_target(path).string();
   }
-  // No command writes over a database (nor over the -wal or -shm file beside one).
+  // No command writes over a database (nor over the -wal or -shm file beside one); a hard
+  // link to one has its header too.
   for (const char* suffix : {"", "-wal", "-shm"}) {
     const std::string_view sv(suffix);
-    if (!target.ends_with(sv)) continue;
-    const std::string db = target.substr(0, target.size() - sv.size());
+    if (!target_.ends_with(sv)) continue;
+    const std::string db = target_.substr(0, target_.size() - sv.size());
     if (!db.empty() && is_sqlite_database(db))
       throw InputError(fmt::format(
           "{} is a SQLite database{}; cyclo never writes over one", sv.empty() ? path : db,
@@ -122,23 +124,71 @@ void write_output(const std::string& path, std::string_view text) {
   }
   // mkstemp: a name no one else uses (never a user's own PATH.tmp), in the target's
   // directory so that the rename is atomic.
-  std::string tmp = target + ".XXXXXX";
-  const int fd = mkstemp(tmp.data());
-  if (fd < 0) throw InputError(fmt::format("{}: cannot write the file: {}", path, std::strerror(errno)));
+  std::string tmp = target_ + ".XXXXXX";
+  fd_ = mkstemp(tmp.data());
+  if (fd_ < 0)
+    throw InputError(fmt::format("{}: cannot write the file: {}", path, std::strerror(errno)));
+  tmp_ = tmp;
   const mode_t mask = umask(0);
   umask(mask);
   // mkstemp creates it 0600; the file keeps the mode it had, or gets the one any new file gets.
-  const mode_t mode = exists ? st.st_mode & 07777 : 0666 & ~mask;
-  int err = fchmod(fd, mode) != 0 || !write_all(fd, text) ? errno : 0;
-  if (::close(fd) != 0 && !err) err = errno;
+  if (fchmod(fd_, exists ? st.st_mode & 07777 : 0666 & ~mask) != 0) error_ = errno;
+}
+
+OutputFile::~OutputFile() {
+  if (fd_ >= 0 && fd_ != STDOUT_FILENO) ::close(fd_);
   std::error_code ec;
-  if (!err) {
-    fs::rename(tmp, target, ec);
-    if (!ec) return;
+  if (!done_ && !tmp_.empty()) fs::remove(tmp_, ec);
+}
+
+void OutputFile::write(std::string_view text) {
+  buffer_.append(text);
+  if (buffer_.size() >= (size_t{1} << 16)) flush();
+}
+
+void OutputFile::flush() {
+  if (!error_) {
+    if (fd_ == STDOUT_FILENO && std::fflush(stdout) != 0) error_ = errno;
+    if (!error_ && !write_all(fd_, buffer_)) error_ = errno;
   }
-  const std::string why = err ? std::strerror(err) : ec.message();
-  fs::remove(tmp, ec);
-  throw InputError(fmt::format("{}: cannot write the file: {}", path, why));
+  buffer_.clear();
+}
+
+void OutputFile::close() {
+  if (fd_ < 0) return;
+  flush();
+  if (fd_ == STDOUT_FILENO) {
+    fd_ = -1;
+    if (error_) {
+      done_ = true;
+      throw StdoutError(error_);
+    }
+    return;
+  }
+  if (::close(fd_) != 0 && !error_) error_ = errno;
+  fd_ = -1;
+  if (error_) fail(std::strerror(error_));
+}
+
+void OutputFile::commit() {
+  close();
+  done_ = true;
+  std::error_code ec;
+  if (!tmp_.empty()) fs::rename(tmp_, target_, ec);
+  if (ec) fail(ec.message());
+}
+
+void OutputFile::fail(const std::string& why) {
+  done_ = true;
+  std::error_code ec;
+  if (!tmp_.empty()) fs::remove(tmp_, ec);
+  throw InputError(fmt::format("{}: cannot write the file: {}", path_, why));
+}
+
+void write_output(const std::string& path, std::string_view text) {
+  OutputFile out(path);
+  out.write(text);
+  out.commit();
 }
 
 void refuse_output_over_database(const std::string& path, const std::string& db) {

@@ -4,14 +4,41 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
 #include <string>
+#include <vector>
 
+#include "db/sqlite.h"
 #include "tests/command.h"
+#include "tests/temp_dir.h"
+
+namespace fs = std::filesystem;
 
 namespace {
 
 using cyclo::test::Output;
+using cyclo::test::read_text;
 using cyclo::test::run_cyclo;
+using cyclo::test::shell_quote;
+
+const std::string kPaper = std::string(CYCLO_SOURCE_DIR) + "/studies/cases/paper.yaml";
+const std::string kShort = " --set solver.t_end=0.02 --set 'metrics.window=[0.01, 0.02]'";
+
+// The names in a directory, sorted.
+std::vector<std::string> names_in(const std::string& dir) {
+  std::vector<std::string> names;
+  for (const auto& e : fs::directory_iterator(dir)) names.push_back(e.path().filename().string());
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+// A small SQLite database (not cyclo's: any database must survive).
+std::string make_database(const std::string& path) {
+  cyclo::sql::Connection c(path, cyclo::sql::Open::create);
+  c.exec("CREATE TABLE t (x); INSERT INTO t VALUES (42)");
+  return path;
+}
 
 }  // namespace
 
@@ -180,4 +207,88 @@ TEST(Cli, DryRunTakesAnEmptyFileAsANewDatabase) {
   EXPECT_EQ(o.code, 0) << o.out;
   EXPECT_NE(o.out.find("30 jobs, 0 already stored; would run 30"), std::string::npos) << o.out;
   std::remove(db.c_str());
+}
+
+// simulate writes both files through temporaries put in place at the end: a full disk
+// (here a file-size limit, which fails the write with EFBIG) leaves the previous run's pair
+// whole, and no temporary. It once truncated timeseries.csv beside the old metrics.json.
+TEST(Cli, SimulateOnAFullDiskLeavesThePreviousRunWhole) {
+  cyclo::test::TempDir tmp;
+  const std::string out = tmp.file("out");
+  Output o = run_cyclo("simulate " + kPaper + kShort + " -q -o " + out);
+  ASSERT_EQ(o.code, 0) << o.out;
+  const std::string csv = read_text(out + "/timeseries.csv"), json = read_text(out + "/metrics.json");
+  ASSERT_GT(csv.size(), 200'000u);  // far beyond the limit below
+  o = cyclo::test::run_shell("ulimit -f 64 && trap '' XFSZ && " + std::string(CYCLO_EXE) +
+                             " simulate " + kPaper + kShort +
+                             " --set contact.damping=250 -q -o " + out);
+  EXPECT_EQ(o.code, 2) << o.out;
+  EXPECT_NE(o.out.find("cyclo: error: " + out + "/timeseries.csv: cannot write the file: File too large"),
+            std::string::npos)
+      << o.out;
+  EXPECT_EQ(read_text(out + "/timeseries.csv"), csv);
+  EXPECT_EQ(read_text(out + "/metrics.json"), json);
+  EXPECT_EQ(names_in(out), (std::vector<std::string>{"metrics.json", "timeseries.csv"}));
+}
+
+// A hard link or a symlink named DIR/timeseries.csv or DIR/metrics.json that leads to a
+// database is refused before the run, the database left as it was (it was overwritten, exit 0).
+TEST(Cli, SimulateNeverWritesOverADatabase) {
+  cyclo::test::TempDir tmp;
+  const std::string db = make_database(tmp.file("results.db"));
+  const std::string bytes = read_text(db);
+  for (const char* name : {"timeseries.csv", "metrics.json"})
+    for (const bool hard : {true, false}) {
+      const std::string out = tmp.file(std::string("out-") + name + (hard ? "-hard" : "-soft"));
+      fs::create_directory(out);
+      if (hard)
+        fs::create_hard_link(db, out + "/" + name);
+      else
+        fs::create_symlink(db, out + "/" + name);
+      const Output o = run_cyclo("simulate " + kPaper + kShort + " -q -o " + out);
+      EXPECT_EQ(o.code, 2) << name << hard << o.out;
+      EXPECT_EQ(o.out, "cyclo: error: " + out + "/" + name +
+                           " is a SQLite database; cyclo never writes over one\n");
+      EXPECT_EQ(read_text(db), bytes) << name << hard;
+      EXPECT_EQ(names_in(out), (std::vector<std::string>{name})) << name << hard;
+    }
+}
+
+// A closed pipe (`| head`) ends a command quietly, exit 0 (it died of SIGPIPE, 141); a full
+// standard output is exit 2 with a message, from every command that writes much to it (a
+// large expand was "internal error", exit 1; --help > /dev/full was exit 0).
+TEST(Cli, AClosedPipeEndsQuietlyAndAFullOutputIsExit2) {
+  cyclo::test::TempDir tmp;
+  const std::string big = tmp.file("big.yaml");
+  std::ofstream(big) << "study: big\ncase: " << kPaper
+                     << "\nsweep:\n  - grid: {contact.damping: {linspace: [100, 400, 3000]}}\n";
+  const std::string exe = std::string(CYCLO_EXE) + " ";
+  const std::string expand = "expand " + big + " --limit 3000";  // 140 kB, beyond a pipe's 64 kB
+  const std::string err = tmp.file("stderr.txt");
+  Output o = cyclo::test::run_shell(
+      "bash -c " + shell_quote(exe + expand + " 2>" + err + " | true; echo ${PIPESTATUS[0]}"));
+  EXPECT_EQ(o.out, "0\n");
+  EXPECT_EQ(read_text(err), "");
+  // The first lines reach the reader.
+  o = cyclo::test::run_shell(exe + expand + " | head -2");
+  EXPECT_EQ(o.out.rfind("study big: 3000 jobs; swept: contact.damping\n", 0), 0u) << o.out;
+
+  // A tiny study run into a database, for status, export and repro's report.
+  const std::string study = tmp.file("tiny.yaml"), db = tmp.file("tiny.db");
+  std::ofstream(study) << "study: tiny\ncase: " << kPaper
+                       << "\nset: {solver.t_end: 0.002, metrics.window: [0.001, 0.002], "
+                          "profile.points: 600}\nsweep:\n  - grid: {contact.damping: [300]}\n";
+  o = run_cyclo("run " + study + " -j 1 --db " + db);
+  ASSERT_EQ(o.code, 0) << o.out;
+  for (const std::string& args :
+       {expand, std::string("--help"), std::string("--version"), std::string("run --help"),
+        "status --db " + db, "export --db " + db + " --study tiny",
+        "repro --db " + db + " --against " + db}) {
+    o = cyclo::test::run_shell(exe + args + " >/dev/full", err);
+    EXPECT_EQ(o.code, 2) << args;
+    EXPECT_EQ(o.err, "cyclo: error: standard output: cannot write: No space left on device\n") << args;
+    o = cyclo::test::run_shell("bash -c " + shell_quote(exe + args + " 2>" + err + " | true; echo ${PIPESTATUS[0]}"));
+    EXPECT_EQ(o.out, "0\n") << args;
+    EXPECT_EQ(read_text(err), "") << args;
+  }
 }
