@@ -291,7 +291,7 @@ ResultsDb::ResultsDb(const std::string& path, sql::Open mode)
   sql::Connection& db = impl_->db;
   const bool empty = check_file(db);
   // An empty file is a new database to a writer; to a reader it holds nothing yet.
-  if (empty && mode != sql::Open::create)
+  if (empty && mode != sql::Open::create && mode != sql::Open::memory)
     throw sql::Error(fmt::format(
         "{0}: an empty database, it holds no results yet (`cyclo run STUDY --db {0}` stores "
         "some)",

@@ -1,6 +1,7 @@
 #include "db/sqlite.h"
 
 #include <fmt/format.h>
+#include <limits.h>
 #include <unistd.h>
 
 #include <cctype>
@@ -29,6 +30,12 @@ std::string file_uri(const std::string& path) {
   return uri;
 }
 
+// The name SQLite is given for a file path: a relative one as ./PATH, which SQLite never
+// reads as ":memory:" or a URI ("file:..."; Debian builds SQLite with SQLITE_USE_URI).
+std::string plain_file_name(const std::string& path) {
+  return path.front() == '/' ? path : "./" + path;
+}
+
 bool nonempty_file(const std::string& path) {
   std::error_code ec;
   return fs::is_regular_file(path, ec) && fs::file_size(path, ec) > 0;
@@ -47,6 +54,22 @@ void require_accessible(const std::string& file, Open mode) {
 
 }  // namespace
 
+// A name that is no file path, or whose companions SQLite cannot create, is refused: SQLite
+// would fail after making the database file (a 254-byte name left an empty file).
+void require_file_name(const std::string& path) {
+  if (path.empty()) throw Error("an empty database name: name the file");
+  if (path.find('\0') != std::string::npos)
+    throw Error(fmt::format("{}: a database name with a NUL byte in it", path.c_str()));
+  constexpr size_t kLongestSuffix = sizeof "-journal" - 1;
+  const size_t name = fs::path(path).filename().string().size();
+  if (name + kLongestSuffix > NAME_MAX)
+    throw Error(fmt::format(
+        "{}: a file name of {} bytes, too long for the NAME-journal, NAME-wal and NAME-shm "
+        "files SQLite puts beside it (a file name has at most {} bytes): name the database "
+        "at most {} bytes long",
+        path, name, NAME_MAX, NAME_MAX - kLongestSuffix));
+}
+
 bool directory_writable(const std::string& path) {
   const fs::path dir = fs::path(path).parent_path();
   return access(dir.empty() ? "." : dir.c_str(), W_OK) == 0;
@@ -54,18 +77,24 @@ bool directory_writable(const std::string& path) {
 
 Connection::Connection(const std::string& path, Open mode) : path_(path) {
   int flags = mode == Open::read_only ? SQLITE_OPEN_READONLY
-              : mode == Open::create  ? SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE
-                                      : SQLITE_OPEN_READWRITE;
-  std::string name = path;
-  // A file that cannot even be looked at (a directory on the way not searchable): say so,
-  // rather than as whatever the checks below or SQLite would make of it.
-  if (path != ":memory:") require_accessible(path, mode);
+              : mode == Open::read_write ? SQLITE_OPEN_READWRITE
+                                         : SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE;
+  std::string name = ":memory:";
+  if (mode == Open::memory) {
+    flags |= SQLITE_OPEN_MEMORY;
+  } else {
+    require_file_name(path);
+    name = plain_file_name(path);
+    // A file that cannot even be looked at (a directory on the way not searchable): say
+    // so, rather than as whatever the checks below or SQLite would make of it.
+    require_accessible(path, mode);
+  }
   std::error_code shm_ec;
   // Even a reader of a WAL database creates PATH-shm beside it, which a read-only directory
   // forbids. With no -shm there, no connection has the file open; with no -wal content
   // either, the file alone holds every commit and is read as immutable (no locks, no -shm);
   // only a writer with more rights there, starting while it reads, would go unseen.
-  if (mode == Open::read_only && path != ":memory:" && !directory_writable(path) &&
+  if (mode == Open::read_only && !directory_writable(path) &&
       !fs::exists(path + "-shm", shm_ec)) {
     if (shm_ec) throw Error(fmt::format("cannot access {}-shm: {}", path, shm_ec.message()));
     if (nonempty_file(path + "-wal"))

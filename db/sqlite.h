@@ -16,10 +16,13 @@ struct Error : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-enum class Open { read_only, read_write, create };
+// memory: a new private database in memory (a dry run's), its path only a label.
+enum class Open { read_only, read_write, create, memory };
 
 // Whether this process may create files beside `path` (its -wal, -shm, a temporary file).
 bool directory_writable(const std::string& path);
+// Error unless `path` can name a database file (see Connection), for a check before use.
+void require_file_name(const std::string& path);
 
 class Statement;
 
@@ -27,7 +30,10 @@ class Connection {
  public:
   // Opens the database file at `path` (creating it with Open::create); waits up to
   // kBusyTimeoutMs for another process's lock before giving up. Open::read_only also
-  // reads a database in a directory it cannot write to.
+  // reads a database in a directory it cannot write to. `path` is a file path, always:
+  // never a URI ("file:x.db") nor SQLite's ":memory:", which name files of those names.
+  // Refused (Error, before any file is made): an empty name, a NUL byte, a file name too
+  // long for its -journal, -wal and -shm beside it.
   Connection(const std::string& path, Open mode);
   ~Connection();
   Connection(const Connection&) = delete;

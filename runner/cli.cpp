@@ -77,6 +77,14 @@ CLI::Validator integer_in(long long lo, long long hi) {
       fmt::format("INT in [{} - {}]", lo, hi));
 }
 
+CLI::Validator database_name() {
+  return CLI::Validator(
+      [](std::string& text) -> std::string {
+        return text.empty() ? "expected the name of a database file, got an empty one" : "";
+      },
+      "FILE");
+}
+
 namespace {
 
 // Standard output that cannot take what a command writes. A closed pipe (`cyclo expand

@@ -73,7 +73,7 @@ int run_export(const ExportArgs& a) {
 
 void setup_export(CLI::App& sub, Action& action) {
   auto a = std::make_shared<ExportArgs>();
-  sub.add_option("--db", a->db, "Results database")->required();
+  sub.add_option("--db", a->db, "Results database")->required()->check(database_name());
   auto* study = sub.add_option("--study", a->study, "Write this study's table: its view v_NAME");
   auto* series = sub.add_option("--timeseries", a->job,
                                 "Write this job's stored time series as CSV (any unique prefix "

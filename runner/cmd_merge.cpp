@@ -50,8 +50,12 @@ int run_merge(const MergeArgs& a) {
 
 void setup_merge(CLI::App& sub, Action& action) {
   auto a = std::make_shared<MergeArgs>();
-  sub.add_option("out", a->out, "The database to merge into (created when missing)")->required();
-  sub.add_option("inputs", a->inputs, "Databases to merge from, in order")->required();
+  sub.add_option("out", a->out, "The database to merge into (created when missing)")
+      ->required()
+      ->check(database_name());
+  sub.add_option("inputs", a->inputs, "Databases to merge from, in order")
+      ->required()
+      ->check(database_name());
   sub.add_option("--prefer", a->prefer,
                  "When one job id has two different results: keep the existing or the "
                  "incoming one (default: refuse)")

@@ -142,7 +142,8 @@ int run_repro(const ReproArgs& a) {
 
 void setup_repro(CLI::App& sub, Action& action) {
   auto a = std::make_shared<ReproArgs>();
-  sub.add_option("--db", a->db, "Database whose jobs are re-run (or NEW with --against, or where --golden runs)");
+  sub.add_option("--db", a->db, "Database whose jobs are re-run (or NEW with --against, or where --golden runs)")
+      ->check(database_name());
   sub.add_option("--study", a->study, "Only the jobs of this study");
   sub.add_option("--sample", a->sample, "Re-run only K jobs, picked reproducibly by --seed")
       ->type_name("K")
@@ -156,7 +157,9 @@ void setup_repro(CLI::App& sub, Action& action) {
       ->check(tolerance);
   sub.add_option("--atol", a->atol, "Absolute tolerance (default 0)")->check(tolerance);
   sub.add_option("--tolerances", a->tolerances, "YAML file of per-metric tolerances: METRIC: {rtol: X, atol: Y}");
-  sub.add_option("--against", a->against, "Compare --db with this database by job id; run nothing")->type_name("OLD");
+  sub.add_option("--against", a->against, "Compare --db with this database by job id; run nothing")
+      ->type_name("OLD")
+      ->check(database_name());
   sub.add_option("--golden", a->golden, "Run the study named in this golden file and compare with it");
   sub.add_flag("--update", a->update, "With --golden: rewrite the golden file from the fresh run, printing what changed");
   sub.add_option("-j,--jobs", a->threads, "Simulations at a time (default: the number of cores)")

@@ -56,6 +56,7 @@ int run_run(RunArgs& a) {
     // a run takes as a new database), holds no jobs.
     // Only a file that plainly does not exist counts as absent: one that cannot be looked at
     // (a directory on the way not searchable) is an error.
+    sql::require_file_name(db_path);  // also for a dry run, as the run would
     bool absent = false;
     if (o.dry_run) {
       std::error_code ec;
@@ -65,7 +66,9 @@ int run_run(RunArgs& a) {
       absent = !std::filesystem::exists(st) ||
                (std::filesystem::is_regular_file(st) && std::filesystem::file_size(db_path, ec) == 0 && !ec);
     }
-    ResultsDb db(absent ? ":memory:" : db_path, absent || !o.dry_run ? sql::Open::create : sql::Open::read_only);
+    ResultsDb db(db_path, absent       ? sql::Open::memory
+                          : o.dry_run ? sql::Open::read_only
+                                      : sql::Open::create);
     r = run_study(s, db, o);
   } catch (const sql::Error& e) {
     throw InputError(e.what());
@@ -103,7 +106,8 @@ int run_run(RunArgs& a) {
 void setup_run(CLI::App& sub, Action& action) {
   auto a = std::make_shared<RunArgs>();
   sub.add_option("study", a->study, "Study file (YAML), e.g. studies/demo.yaml")->required();
-  sub.add_option("--db", a->db, "Results database (default: the study's db:, else results.db)");
+  sub.add_option("--db", a->db, "Results database (default: the study's db:, else results.db)")
+      ->check(database_name());
   sub.add_option("-j,--jobs", a->threads, "Simulations at a time (default: the number of cores)")
       ->check(integer_in(1, 1024));
   sub.add_option("--set", a->sets, "Override a case value for every job: KEY=VALUE (recorded "

@@ -17,6 +17,7 @@
 #include <cstring>
 #include <filesystem>
 
+#include "db/sqlite.h"
 #include "runner/build_info.h"
 #include "runner/commands.h"
 #include "runner/errors.h"
@@ -290,6 +291,11 @@ Plan make_plan(const SlurmArgs& a) {
     throw InputError("cannot find the path of the cyclo binary (/proc/self/exe): " + ec.message());
   p.study = absolute(a.study);
   p.db = absolute(!a.db.empty() ? a.db : !s.db_path.empty() ? s.db_path : "results.db");
+  try {
+    sql::require_file_name(p.db);  // refused now, not by the merge job
+  } catch (const sql::Error& e) {
+    throw InputError(e.what());
+  }
   p.out_dir = !a.out_dir.empty() ? absolute(a.out_dir) : fs::path(p.db).parent_path().string();
   const std::string db_name = fs::path(p.db).filename().string();
   const fs::file_status db_status = fs::status(p.db, ec);
@@ -399,7 +405,8 @@ void setup_slurm(CLI::App& sub, Action& action) {
                  "CPUs per task = simulations at a time in it (default 1)")
       ->check(integer_in(1, 1024));
   sub.add_option("--db", a->db, "The merged database (default: the study's db:, else results.db)")
-      ->type_name("FILE");
+      ->type_name("FILE")
+      ->check(database_name());
   sub.add_option("--out-dir", a->out_dir, "Where the shards and logs go (default: beside --db)")
       ->type_name("DIR");
   sub.add_option(

@@ -76,7 +76,7 @@ int run_status(const StatusArgs& a) {
 
 void setup_status(CLI::App& sub, Action& action) {
   auto a = std::make_shared<StatusArgs>();
-  sub.add_option("--db", a->db, "Results database (default results.db)");
+  sub.add_option("--db", a->db, "Results database (default results.db)")->check(database_name());
   sub.add_option("--study", a->study, "Only this study");
   sub.add_option("--top", a->top, "How many slowest jobs to list (default 5)")
       ->check(integer_in(0, 1'000'000));

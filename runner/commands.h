@@ -27,6 +27,9 @@ void setup_slurm(CLI::App& sub, Action& action);
 
 // An option check: an integer from lo to hi, said in plain words when it is not.
 CLI::Validator integer_in(long long lo, long long hi);
+// An option check of a database argument: a file name, so not empty (which once meant the
+// default database; sql::Connection refuses what else is no file name).
+CLI::Validator database_name();
 
 int run_cli(int argc, char** argv);
 

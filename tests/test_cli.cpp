@@ -40,6 +40,16 @@ std::string make_database(const std::string& path) {
   return path;
 }
 
+// A study of one tiny job (a few milliseconds) in `dir`.
+std::string tiny_study(const std::string& dir, const std::string& extra = "") {
+  const std::string path = dir + "/tiny.yaml";
+  std::ofstream(path) << "study: tiny\ncase: " << kPaper
+                      << "\nset: {solver.t_end: 0.002, metrics.window: [0.001, 0.002], "
+                         "profile.points: 600}\nsweep:\n  - grid: {contact.damping: [300]}\n"
+                      << extra;
+  return path;
+}
+
 }  // namespace
 
 TEST(Cli, VersionNamesCommitCompilerAndFlags) {
@@ -274,10 +284,7 @@ TEST(Cli, AClosedPipeEndsQuietlyAndAFullOutputIsExit2) {
   EXPECT_EQ(o.out.rfind("study big: 3000 jobs; swept: contact.damping\n", 0), 0u) << o.out;
 
   // A tiny study run into a database, for status, export and repro's report.
-  const std::string study = tmp.file("tiny.yaml"), db = tmp.file("tiny.db");
-  std::ofstream(study) << "study: tiny\ncase: " << kPaper
-                       << "\nset: {solver.t_end: 0.002, metrics.window: [0.001, 0.002], "
-                          "profile.points: 600}\nsweep:\n  - grid: {contact.damping: [300]}\n";
+  const std::string study = tiny_study(tmp.file("")), db = tmp.file("tiny.db");
   o = run_cyclo("run " + study + " -j 1 --db " + db);
   ASSERT_EQ(o.code, 0) << o.out;
   for (const std::string& args :
@@ -291,4 +298,57 @@ TEST(Cli, AClosedPipeEndsQuietlyAndAFullOutputIsExit2) {
     EXPECT_EQ(o.out, "0\n") << args;
     EXPECT_EQ(read_text(err), "") << args;
   }
+}
+
+// A database argument is a file path, always: SQLite's ":memory:" and URIs ran every job and
+// saved nothing (exit 0), `status --db file:x.db` could not find what `run` wrote, an empty
+// name meant results.db, a 254-byte name left an empty file.
+TEST(Cli, ADatabaseArgumentIsAFilePathAlways) {
+  cyclo::test::TempDir tmp;
+  const std::string dir = tmp.file("");
+  const std::string in_dir = "cd " + shell_quote(dir) + " && " + CYCLO_EXE + " ";
+  const std::string study = tiny_study(dir);
+  for (const std::string name : {":memory:", "file:m.db?mode=memory", "file:x.db"}) {
+    Output o = cyclo::test::run_shell(in_dir + "run tiny.yaml -j 1 --db " + shell_quote(name));
+    EXPECT_EQ(o.code, 0) << o.out;
+    EXPECT_TRUE(fs::is_regular_file(dir + name)) << name;
+    o = cyclo::test::run_shell(in_dir + "status --db " + shell_quote(name));
+    EXPECT_EQ(o.code, 0) << o.out;
+    EXPECT_NE(o.out.find("study tiny: 1 jobs — 1 done"), std::string::npos) << name << o.out;
+    o = cyclo::test::run_shell(in_dir + "run tiny.yaml -j 1 --db " + shell_quote(name));
+    EXPECT_NE(o.out.find("1 already stored; nothing to run"), std::string::npos) << name << o.out;
+  }
+  // A study's db: is a path too.
+  std::ofstream(dir + "db.yaml") << read_text(study) << "db: ':memory:'\n";
+  fs::remove(dir + ":memory:");
+  EXPECT_EQ(cyclo::test::run_shell(in_dir + "run db.yaml -j 1").code, 0);
+  EXPECT_TRUE(fs::is_regular_file(dir + ":memory:"));
+
+  // The files there but for the -wal and -shm a reader may leave.
+  auto databases = [&] {
+    std::vector<std::string> names = names_in(dir);
+    std::erase_if(names, [](const std::string& n) { return n.ends_with("-wal") || n.ends_with("-shm"); });
+    return names;
+  };
+  const auto before = databases();
+  for (const std::string args :
+       {"run tiny.yaml --db ''", "run tiny.yaml --dry-run --db ''", "status --db ''",
+        "export --db '' --study tiny", "repro --db ''", "repro --db x.db --against ''",
+        "merge '' x.db", "merge out.db ''", "slurm tiny.yaml --db ''"}) {
+    const Output o = cyclo::test::run_shell(in_dir + args);
+    EXPECT_EQ(o.code, 2) << args << o.out;
+    EXPECT_NE(o.out.find(": expected the name of a database file, got an empty one"), std::string::npos)
+        << args << o.out;
+  }
+  const std::string long_name(248, 'a');  // its -journal: 256 bytes
+  for (const std::string args : {"run tiny.yaml -j 1 --db ", "run tiny.yaml --dry-run --db ",
+                                 "merge ", "slurm tiny.yaml --db "}) {
+    const Output o = cyclo::test::run_shell(in_dir + args + long_name + (args == "merge " ? " file:x.db" : ""));
+    EXPECT_EQ(o.code, 2) << args << o.out;
+    EXPECT_NE(o.out.find(long_name + ": a file name of 248 bytes, too long for the NAME-journal"),
+              std::string::npos)
+        << args << o.out;
+  }
+  EXPECT_EQ(databases(), before);  // nothing made
+  EXPECT_EQ(run_cyclo("run " + study + " -j 1 --db " + dir + std::string(247, 'a')).code, 0);
 }

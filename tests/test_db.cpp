@@ -471,5 +471,51 @@ TEST(ResultsDb, ADirectoryOrAnEmptyFileIsNamedForWhatItIs) {
   EXPECT_NE(status.out.find("it holds no results yet"), std::string::npos) << status.out;
 }
 
+// A database argument is a file path, always: SQLite's special names (":memory:", URIs
+// "file:...") are plain file names (tests/test_cli.cpp runs them through the commands), an
+// empty name or a NUL byte is refused, and a name whose -journal would exceed NAME_MAX is
+// refused before any file is made (a 254-byte name left an empty file). Open::memory is
+// the one way to a database in memory.
+TEST(Connection, ADatabaseNameIsAFilePath) {
+  TempDir dir;
+  auto refusal = [](const std::string& path) {
+    try {
+      sql::Connection c(path, sql::Open::create);
+    } catch (const sql::Error& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_EQ(refusal(""), "an empty database name: name the file");
+  EXPECT_EQ(refusal(dir.file("a.db") + std::string(1, '\0') + "x"),
+            dir.file("a.db") + ": a database name with a NUL byte in it");
+  const std::string too_long = dir.file(std::string(248, 'a'));  // 248 + 8 > 255
+  EXPECT_NE(refusal(too_long).find(too_long + ": a file name of 248 bytes, too long for the "
+                                   "NAME-journal, NAME-wal and NAME-shm files SQLite puts "
+                                   "beside it (a file name has at most 255 bytes): name the "
+                                   "database at most 247 bytes long"),
+            std::string::npos);
+  EXPECT_TRUE(fs::is_empty(dir.file("")));  // nothing made
+  {
+    ResultsDb db(dir.file(std::string(247, 'a')), sql::Open::create);  // its -journal fits
+  }
+  EXPECT_TRUE(fs::exists(dir.file(std::string(247, 'a'))));
+  // Names that SQLite would read specially, given as paths, are files of those names.
+  for (const std::string name : {":memory:", "file:m.db?mode=memory"}) {
+    { ResultsDb db(dir.file(name), sql::Open::create); }
+    EXPECT_EQ(ResultsDb(dir.file(name), sql::Open::read_only).study_names().size(), 0u) << name;
+  }
+}
+
+TEST(Connection, MemoryModeMakesNoFile) {
+  TempDir dir;
+  const std::string label = dir.file("dry-run.db");
+  ResultsDb db(label, sql::Open::memory);
+  db.put_study(make_study("s"), make_jobs(2), false);
+  EXPECT_EQ(db.study_names(), (std::vector<std::string>{"s"}));
+  EXPECT_EQ(db.path(), label);  // named in messages
+  EXPECT_TRUE(fs::is_empty(dir.file("")));
+}
+
 }  // namespace
 }  // namespace cyclo
