@@ -172,6 +172,7 @@ exit "$rc"
 }
 
 std::string merge_script(const Plan& p) {
+  // A shell word: outside double quotes wherever it is used, as in them $(...) would run.
   const std::string array = p.array_file.empty() ? "ARRAY_SCRIPT" : sh(p.array_file);
   std::string s = "#!/bin/bash\n";
   s += fmt::format(
@@ -198,7 +199,7 @@ shards=("$out_dir"/results.shard-*-of-{}.db)
 rc=0
 if [ ${{#shards[@]}} -gt 0 ]; then "$cyclo" merge "$db" "${{shards[@]}}" || rc=$?; fi
 if [ -n "$missing" ]; then
-  echo "cyclo: no shard from task(s) $missing: run them again (sbatch --array=$missing {}), then this merge job" >&2
+  echo "cyclo: no shard from task(s) $missing: run them again (sbatch --array=$missing "{}"), then this merge job" >&2
   [ "$rc" -ne 0 ] || rc=1
 fi
 [ -f "$db" ] && "$cyclo" status --db "$db" --study {}
@@ -265,6 +266,18 @@ void check_partition(const std::string& p) {
         fmt::format("--partition {}: expected a partition name (or names, with commas)", p));
 }
 
+// A value written into a script's comments and #SBATCH lines, where no quoting holds a
+// line break: control characters are refused (a newline in --db once made the rest of it
+// a command of the merge script). Everything else is quoted (sh) where the shell reads it.
+void refuse_control_characters(std::string_view what, const std::string& value) {
+  if (std::none_of(value.begin(), value.end(),
+                   [](unsigned char c) { return c < 0x20 || c == 0x7f; }))
+    return;
+  throw InputError(fmt::format("{} {:?}: a control character (a line break, a tab...) cannot be "
+                               "written into a Slurm script; rename it",
+                               what, value));
+}
+
 std::string absolute(const std::string& path) {
   std::error_code ec;
   const fs::path p = fs::absolute(fs::path(path), ec);
@@ -314,6 +327,11 @@ Plan make_plan(const SlurmArgs& a) {
     p.array_file = p.out_dir + "/" + p.name + ".sbatch";
     p.merge_file = p.out_dir + "/" + p.name + ".merge.sbatch";
   }
+  refuse_control_characters("the cyclo binary", p.exe);
+  refuse_control_characters("the study", p.study);
+  refuse_control_characters(!a.db.empty() ? "--db" : "the database", p.db);
+  refuse_control_characters("--out-dir", p.out_dir);
+  refuse_control_characters("-o", p.array_file);
   return p;
 }
 

@@ -182,7 +182,7 @@ TEST_F(Slurm, OptionsBecomeDirectivesAndFilesWithTheSubmitCommand) {
   EXPECT_TRUE(has(m, "#SBATCH --partition=short\n#SBATCH --time=1:30:00\n")) << m;
   EXPECT_TRUE(has(m, "#SBATCH --cpus-per-task=1\n")) << m;
   EXPECT_TRUE(has(m, "results.shard-*-of-2.db")) << m;
-  EXPECT_TRUE(has(m, "sbatch --array=$missing " + file.string())) << m;
+  EXPECT_TRUE(has(m, "sbatch --array=$missing \"" + file.string() + "\"), then")) << m;
 }
 
 TEST_F(Slurm, TasksOrJobsPerTaskRoundUp) {
@@ -349,4 +349,121 @@ TEST_F(Slurm, GeneratedScriptsRunAsSlurmWouldRunThem) {
   o = cyclo("run " + kSmall + " -j 2 --db " + whole.string());
   ASSERT_EQ(o.code, 0) << o.out << o.err;
   EXPECT_EQ(results(db), results(whole));
+}
+
+// Names with quotes, $(...), backticks, ; and & reach the scripts quoted where the shell
+// reads them (and as comments elsewhere): both scripts pass bash -n, and running them, and
+// --submit through a stub sbatch, runs nothing injected. Every injection here would create
+// a file named injected-N in the working directory. A line break cannot be quoted in a
+// comment or an #SBATCH line: it is refused (a --db with one once made the rest of it a
+// command of the merge script).
+TEST_F(Slurm, HostileNamesInjectNothing) {
+  const std::string hostile =
+      "x'y \"z\" $(touch injected-1) `touch injected-2`; touch injected-3 & #";
+  const fs::path dir = dir_ / hostile;
+  fs::create_directories(dir / "cases");
+  // The cyclo binary, the study, --db, --out-dir and -o all under that name.
+  const fs::path exe = dir / "cyclo";
+  fs::copy_file(CYCLO_EXE, exe);
+  fs::copy_file(fs::path(CYCLO_SOURCE_DIR) / "studies/cases/paper.yaml", dir / "cases/paper.yaml");
+  fs::copy_file(kSmall, dir / "study.yaml");
+  const fs::path file = dir / "run.sbatch", merge = dir / "run.merge.sbatch";
+  const fs::path out = dir / "shards", db = dir / "m.db";
+  const std::string set =
+      " --set " + shell_quote("profile.curvature=analytic # '; touch injected-4; $(touch injected-5)");
+  const std::string in_dir = "cd " + shell_quote(dir_.string()) + " && ";
+  const std::string slurm = in_dir + shell_quote(exe.string()) + " slurm " +
+                            shell_quote((dir / "study.yaml").string()) + " --tasks 3 --db " +
+                            shell_quote(db.string()) + " --out-dir " + shell_quote(out.string()) +
+                            set;
+  Output o = cyclo::test::run_shell(slurm + " -o " + shell_quote(file.string()),
+                                    (dir_ / "stderr.txt").string());
+  ASSERT_EQ(o.code, 0) << o.err;
+  const std::string a = read(file);
+  EXPECT_TRUE(has(a, "\ncyclo=" + shell_quote(exe.string()) + "\n")) << a;
+  EXPECT_TRUE(has(a, " --set 'profile.curvature=analytic # '\\''; touch injected-4; $(touch "
+                     "injected-5)' &\n"))
+      << a;
+  for (const fs::path& script : {file, merge}) {
+    o = cyclo::test::run_shell("bash -n " + shell_quote(script.string()));
+    EXPECT_EQ(o.code, 0) << script << o.out;
+  }
+
+  auto injected = [&] {
+    std::vector<std::string> found;
+    for (const auto& e : fs::recursive_directory_iterator(dir_))
+      if (e.path().filename().string().starts_with("injected")) found.push_back(e.path().string());
+    return found;
+  };
+  const fs::path scratch = dir_ / "scratch";
+  fs::create_directories(scratch);
+  auto run_bash = [&](const std::string& env, const fs::path& script) {
+    return cyclo::test::run_shell(in_dir + "env -u SLURM_TMPDIR -u SLURM_CPUS_PER_TASK " + env +
+                                      " bash " + shell_quote(script.string()),
+                                  (dir_ / "stderr.txt").string());
+  };
+  o = run_bash("", merge);  // no shard yet: names them all
+  EXPECT_EQ(o.code, 1);
+  // The array script's name, in its message, reaches echo as one plain word.
+  EXPECT_TRUE(has(o.err, "no shard from task(s) 0,1,2: run them again (sbatch --array=0,1,2 " +
+                             file.string() + "), then this merge job\n"))
+      << o.err;
+  o = run_bash("SLURM_ARRAY_TASK_ID=0 SLURM_TMPDIR=" + shell_quote(scratch.string()), file);
+  ASSERT_EQ(o.code, 0) << o.out << o.err;
+  EXPECT_TRUE(has(o.out, "(shard 0/3): 2 jobs, 0 already stored; ran 2")) << o.out;
+  o = run_bash("", merge);  // merges shard 0, names 1 and 2
+  EXPECT_EQ(o.code, 1) << o.out << o.err;
+  EXPECT_TRUE(has(o.out, "jobs 2 added")) << o.out;
+  EXPECT_TRUE(has(o.err, "no shard from task(s) 1,2")) << o.err;
+  // The --set reached cyclo as written: the jobs use analytic curvature.
+  EXPECT_EQ(count(db, "SELECT COUNT(*) FROM jobs WHERE json_extract(case_json, "
+                      "'$.profile.curvature') = 'analytic'"),
+            2);
+
+  // --submit: sbatch (a stub on PATH that records its arguments) gets each path as one word.
+  const fs::path bin = dir_ / "bin", args = dir_ / "sbatch-args.txt";
+  fs::create_directories(bin);
+  std::ofstream(bin / "sbatch") << "#!/bin/sh\nprintf '%s\\n' \"$@\" >> " << shell_quote(args.string())
+                                << "\necho 4242\n";
+  fs::permissions(bin / "sbatch", fs::perms::owner_all);
+  o = cyclo::test::run_shell("export PATH=" + shell_quote(bin.string()) + ":\"$PATH\" && " + slurm + " --submit",
+                             (dir_ / "stderr.txt").string());
+  ASSERT_EQ(o.code, 0) << o.err;
+  EXPECT_EQ(read(args), "--parsable\n" + (out / "slurm_small.sbatch").string() +
+                            "\n--parsable\n--dependency=afterany:4242\n" +
+                            (out / "slurm_small.merge.sbatch").string() + "\n");
+  EXPECT_EQ(injected(), std::vector<std::string>{});
+
+  // A control character in a name, a partition or a time limit is refused; nothing is written.
+  const fs::path broken = dir_ / "line\nbreak";
+  fs::create_directories(broken);
+  fs::copy_file(dir / "study.yaml", broken / "study.yaml");
+  fs::create_directory_symlink(dir / "cases", broken / "cases");
+  const std::string quiet = " --tasks 3 -o " + shell_quote((dir_ / "bad.sbatch").string());
+  const std::string study = shell_quote((dir / "study.yaml").string());
+  const std::pair<std::string, std::string> refused[] = {
+      {"slurm " + study + " --db " + shell_quote((broken / "m.db").string()) + quiet,
+       "--db \"" + dir_.string() + "/line\\nbreak/m.db\": a control character"},
+      {"slurm " + study + " --db " + shell_quote(db.string()) + " --out-dir " +
+           shell_quote(broken.string()) + quiet,
+       "--out-dir \"" + dir_.string() + "/line\\nbreak\": a control character"},
+      {"slurm " + shell_quote((broken / "study.yaml").string()) + quiet,
+       "the study \"" + dir_.string() + "/line\\nbreak/study.yaml\": a control character"},
+      {"slurm " + study + " --tasks 3 -o " + shell_quote((broken / "run.sbatch").string()),
+       "-o \"" + dir_.string() + "/line\\nbreak/run.sbatch\": a control character"},
+      {"slurm " + study + " --partition " + shell_quote("a\nb") + quiet, "--partition a\nb: expected a partition name"},
+      {"slurm " + study + " --partition " + shell_quote("a$(touch injected-6)") + quiet,
+       "expected a partition name"},
+      {"slurm " + study + " --time " + shell_quote("1:00\n") + quiet, "expected a Slurm time limit"},
+      {"slurm " + study + " --time " + shell_quote("1:00$(touch injected-7)") + quiet,
+       "expected a Slurm time limit"},
+  };
+  for (const auto& [args, message] : refused) {
+    o = cyclo::test::run_shell(in_dir + CYCLO_EXE + " " + args, (dir_ / "stderr.txt").string());
+    EXPECT_EQ(o.code, 2) << args;
+    EXPECT_TRUE(has(o.err, message)) << args << "\n" << o.err;
+  }
+  EXPECT_FALSE(fs::exists(dir_ / "bad.sbatch"));
+  EXPECT_FALSE(fs::exists(broken / "run.sbatch"));
+  EXPECT_EQ(injected(), std::vector<std::string>{});
 }
