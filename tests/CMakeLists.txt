@@ -19,6 +19,13 @@ foreach(src ${CYCLO_BENCH_SOURCES})
   target_compile_definitions(bench_${name} PRIVATE CYCLO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endforeach()
 
+# The suite does not depend on the caller's environment (tests/command.h clears what cyclo
+# reads): test_cli again under a log level that hides summaries, a thread limit, an
+# uninstalled locale and a far time zone.
+add_test(NAME cli_hostile_environment COMMAND test_cli)
+set_tests_properties(cli_hostile_environment PROPERTIES TIMEOUT 600 ENVIRONMENT
+  "CYCLO_LOG=warn;OMP_THREAD_LIMIT=1;LC_ALL=tr_TR.UTF-8;LANG=tr_TR.UTF-8;TZ=Pacific/Kiritimati")
+
 # tools/plot, on databases made by the preset's own cyclo.
 add_test(NAME plot COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_plot.py
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})

@@ -31,10 +31,17 @@ inline std::string read_text(const std::string& path) {
   return s.str();
 }
 
+// What cyclo reads from its environment, unset for every command a test runs, so that the
+// caller's environment never changes an outcome (CYCLO_LOG=warn hid the summaries tests
+// read): the log level, and the OpenMP variables that would cap -j. ctest runs test_cli
+// under such an environment (cli_hostile_environment). tests/test_plot.py does the same.
+inline constexpr const char* kUnsetCycloEnvironment =
+    "unset CYCLO_LOG OMP_NUM_THREADS OMP_THREAD_LIMIT OMP_DYNAMIC OMP_MAX_ACTIVE_LEVELS; ";
+
 // Runs a shell command line; stderr joins stdout, or is captured apart through `err_file`.
 inline Output run_shell(const std::string& command, const std::string& err_file = "") {
   const std::string redirect = err_file.empty() ? " 2>&1" : " 2>" + shell_quote(err_file);
-  FILE* p = popen((command + redirect).c_str(), "r");
+  FILE* p = popen((kUnsetCycloEnvironment + command + redirect).c_str(), "r");
   std::string out;
   std::array<char, 4096> buf;
   size_t n;

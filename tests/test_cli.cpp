@@ -274,11 +274,14 @@ TEST(Cli, AClosedPipeEndsQuietlyAndAFullOutputIsExit2) {
                      << "\nsweep:\n  - grid: {contact.damping: {linspace: [100, 400, 3000]}}\n";
   const std::string exe = std::string(CYCLO_EXE) + " ";
   const std::string expand = "expand " + big + " --limit 3000";  // 140 kB, beyond a pipe's 64 kB
-  const std::string err = tmp.file("stderr.txt");
-  Output o = cyclo::test::run_shell(
-      "bash -c " + shell_quote(exe + expand + " 2>" + err + " | true; echo ${PIPESTATUS[0]}"));
-  EXPECT_EQ(o.out, "0\n");
-  EXPECT_EQ(read_text(err), "");
+  const std::string err = tmp.file("stderr.txt"), status = tmp.file("status.txt");
+  // `cyclo ARGS | true`: cyclo's exit code and standard error (the pipe takes the output).
+  auto into_closed_pipe = [&](const std::string& args) {
+    cyclo::test::run_shell("{ " + exe + args + " 2>" + err + "; echo $? >" + status + "; } | true");
+    return read_text(status) + read_text(err);
+  };
+  EXPECT_EQ(into_closed_pipe(expand), "0\n");
+  Output o;
   // The first lines reach the reader.
   o = cyclo::test::run_shell(exe + expand + " | head -2");
   EXPECT_EQ(o.out.rfind("study big: 3000 jobs; swept: contact.damping\n", 0), 0u) << o.out;
@@ -294,9 +297,7 @@ TEST(Cli, AClosedPipeEndsQuietlyAndAFullOutputIsExit2) {
     o = cyclo::test::run_shell(exe + args + " >/dev/full", err);
     EXPECT_EQ(o.code, 2) << args;
     EXPECT_EQ(o.err, "cyclo: error: standard output: cannot write: No space left on device\n") << args;
-    o = cyclo::test::run_shell("bash -c " + shell_quote(exe + args + " 2>" + err + " | true; echo ${PIPESTATUS[0]}"));
-    EXPECT_EQ(o.out, "0\n") << args;
-    EXPECT_EQ(read_text(err), "") << args;
+    EXPECT_EQ(into_closed_pipe(args), "0\n") << args;
   }
 }
 

@@ -561,8 +561,19 @@ def _cyclo():
     return exe
 
 
+# What cyclo reads from its environment, left out of its runs here so that the caller's
+# never changes an outcome (tests/command.h does the same for the C++ tests).
+CYCLO_ENVIRONMENT = ("CYCLO_LOG", "OMP_NUM_THREADS", "OMP_THREAD_LIMIT", "OMP_DYNAMIC",
+                     "OMP_MAX_ACTIVE_LEVELS")
+
+
+def run_cyclo(*args, timeout):
+    env = {k: v for k, v in os.environ.items() if k not in CYCLO_ENVIRONMENT}
+    return subprocess.run([_cyclo(), *map(str, args)], capture_output=True, text=True,
+                          timeout=timeout, env=env)
+
+
 def test_real_database():
-    exe = _cyclo()
     study = os.path.join(TMP, "tiny.yaml")
     with open(study, "w") as f:
         f.write(f"study: tiny\ndescription: tools/plot test\n"
@@ -572,8 +583,7 @@ def test_real_database():
                 "            profile.fd_step: [1.0e-3, 1.0e-2]}\n"
                 "timeseries: {every: 10, channels: [torque_out, torque_in, omega_in]}\n")
     db = out("real.db")
-    r = subprocess.run([exe, "run", study, "--db", db, "-j", "2"], capture_output=True,
-                       text=True, timeout=600)
+    r = run_cyclo("run", study, "--db", db, "-j", "2", timeout=600)
     if r.returncode != 0:
         raise Skip(f"cyclo run failed ({r.returncode}): {r.stderr.strip()[-200:]}")
     first = sqlite3.connect(db).execute("SELECT job FROM timeseries LIMIT 1").fetchone()
@@ -598,12 +608,10 @@ def _check_point_passing(fig, points):
 
 
 def test_real_simulate_and_profile():
-    exe = _cyclo()
     case = os.path.join(ROOT, "studies/cases/paper.yaml")
     sim = out("real_sim")
-    r = subprocess.run([exe, "simulate", case, "--set", "solver.t_end=0.01", "--set",
-                        "profile.points=400", "--set", "metrics.window=[0.005, 0.01]", "-q",
-                        "-o", sim], capture_output=True, text=True, timeout=600)
+    r = run_cyclo("simulate", case, "--set", "solver.t_end=0.01", "--set", "profile.points=400",
+                  "--set", "metrics.window=[0.005, 0.01]", "-q", "-o", sim, timeout=600)
     if r.returncode != 0:
         raise Skip(f"cyclo simulate failed ({r.returncode}): {r.stderr.strip()[-200:]}")
     check_png(["timeseries", "--dir", sim, "--channels", "stiffness_w1_??,penetration_ext_max",
@@ -611,13 +619,11 @@ def test_real_simulate_and_profile():
     check_png(["spectrum", "--dir", sim], "real_sim_spectrum.png")
     _check_point_passing(drawn("spectrum", "--dir", sim, "-o", out("real_sim_fp.png")), 400)
     csv = out("real_profile.csv")
-    r = subprocess.run([exe, "profile", case, "--set", "profile.points=600", "-o", csv],
-                       capture_output=True, text=True, timeout=120)
+    r = run_cyclo("profile", case, "--set", "profile.points=600", "-o", csv, timeout=120)
     assert r.returncode == 0, r.stderr
     check_png(["profile", "--csv", csv], "real_profile.png")
-    r = subprocess.run([exe, "profile", case, "--set", "profile.points=600", "--set",
-                        "stiffness.r_max=0.02", "-o", csv], capture_output=True, text=True,
-                       timeout=120)
+    r = run_cyclo("profile", case, "--set", "profile.points=600", "--set", "stiffness.r_max=0.02",
+                  "-o", csv, timeout=120)
     assert r.returncode == 0, r.stderr
     fig = drawn("profile", "--csv", csv, "--radius", "-o", out("real_radius.png"))
     bound = [ln for ln in radius_axes(fig).get_lines() if ln.get_linestyle() == "--"]
