@@ -172,6 +172,9 @@ TEST_F(Repro, ToleranceInputsAreRefusedSayingWhereAndWhat) {
       {"torque_out_mean: {rtol: .nan}\n", ":1:25: torque_out_mean.rtol: expected a finite number >= 0"},
       {"torque_out_mean: {rtl: 1}\n", ":1:19: torque_out_mean.rtl: unknown key, expected rtol or atol"},
       {"steps: {atol: 1}\n", ":1:1: steps: a count or flag, always compared exactly"},
+      // The bounds of every YAML file cyclo reads (runner/yaml_load.h).
+      {"torque_out_mean: " + std::string(150, '[') + std::string(150, ']') + "\n",
+       ":1:117: lists and maps nested deeper than 100 levels"},
   };
   for (const auto& [text, message] : files) {
     std::ofstream(tol) << text;
