@@ -224,16 +224,18 @@ bool nonempty(const std::string& path) {
   return fs::exists(path, ec) && !(fs::is_regular_file(path, ec) && fs::file_size(path, ec) == 0);
 }
 
-// A name for the new output's temporary file beside it.
+// A short name for the new output's temporary file beside it (in its directory).
 std::string temporary_beside(const std::string& path) {
   std::random_device rd;
-  return fmt::format("{}.merging-{:08x}", path, rd());
+  const fs::path dir = fs::path(path).parent_path();
+  return (dir / fmt::format(".cyclo-merge-{:08x}.db", rd())).string();
 }
 
 }  // namespace
 
 MergeSummary merge_databases(const std::string& out, const std::vector<std::string>& inputs,
                              Prefer prefer, const WriterDefinitions& writer) {
+  sql::require_file_name(out);
   std::error_code ec;
   for (const auto& in : inputs)
     if (fs::exists(out, ec) && fs::equivalent(in, out, ec))

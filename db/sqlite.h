@@ -17,11 +17,13 @@ struct Error : std::runtime_error {
   int code;  // SQLite's extended result code, 0 when the error is cyclo's own
 };
 
-// memory: a new database in memory (the path is only its name in messages).
+// memory: a new private database in memory, its path only a label.
 enum class Open { read_only, read_write, create, memory };
 
 // Whether this process may create files beside `path` (its -wal, -shm, a temporary file).
 bool directory_writable(const std::string& path);
+// Error unless `path` can name a database file (see Connection), for a check before use.
+void require_file_name(const std::string& path);
 
 class Statement;
 
@@ -29,7 +31,10 @@ class Connection {
  public:
   // Opens the database file at `path` (creating it with Open::create); waits up to
   // kBusyTimeoutMs for another process's lock before giving up. Open::read_only also
-  // reads a database in a directory it cannot write to.
+  // reads a database in a directory it cannot write to. `path` is a file path, always:
+  // never a URI ("file:x.db") nor SQLite's ":memory:", which name files of those names.
+  // Refused (Error, before any file is made): an empty name, a NUL byte, a file name too
+  // long for its -journal, -wal and -shm beside it.
   Connection(const std::string& path, Open mode);
   ~Connection();
   Connection(const Connection&) = delete;

@@ -12,10 +12,12 @@
 #include <algorithm>
 #include <array>
 #include <cctype>
+#include <csignal>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
 
+#include "db/sqlite.h"
 #include "runner/build_info.h"
 #include "runner/commands.h"
 #include "runner/errors.h"
@@ -170,6 +172,7 @@ exit "$rc"
 }
 
 std::string merge_script(const Plan& p) {
+  // A shell word: outside double quotes wherever it is used, as in them $(...) would run.
   const std::string array = p.array_file.empty() ? "ARRAY_SCRIPT" : sh(p.array_file);
   std::string s = "#!/bin/bash\n";
   s += fmt::format(
@@ -196,7 +199,7 @@ shards=("$out_dir"/results.shard-*-of-{}.db)
 rc=0
 if [ ${{#shards[@]}} -gt 0 ]; then "$cyclo" merge "$db" "${{shards[@]}}" || rc=$?; fi
 if [ -n "$missing" ]; then
-  echo "cyclo: no shard from task(s) $missing: run them again (sbatch --array=$missing {}), then this merge job" >&2
+  echo "cyclo: no shard from task(s) $missing: run them again (sbatch --array=$missing "{}"), then this merge job" >&2
   [ "$rc" -ne 0 ] || rc=1
 fi
 [ -f "$db" ] && "$cyclo" status --db "$db" --study {}
@@ -263,6 +266,18 @@ void check_partition(const std::string& p) {
         fmt::format("--partition {}: expected a partition name (or names, with commas)", p));
 }
 
+// A value written into a script's comments and #SBATCH lines, where no quoting holds a
+// line break: control characters are refused (a newline in --db once made the rest of it
+// a command of the merge script). Everything else is quoted (sh) where the shell reads it.
+void refuse_control_characters(std::string_view what, const std::string& value) {
+  if (std::none_of(value.begin(), value.end(),
+                   [](unsigned char c) { return c < 0x20 || c == 0x7f; }))
+    return;
+  throw InputError(fmt::format("{} {:?}: a control character (a line break, a tab...) cannot be "
+                               "written into a Slurm script; rename it",
+                               what, value));
+}
+
 std::string absolute(const std::string& path) {
   std::error_code ec;
   const fs::path p = fs::absolute(fs::path(path), ec);
@@ -289,6 +304,11 @@ Plan make_plan(const SlurmArgs& a) {
     throw InputError("cannot find the path of the cyclo binary (/proc/self/exe): " + ec.message());
   p.study = absolute(a.study);
   p.db = absolute(!a.db.empty() ? a.db : !s.db_path.empty() ? s.db_path : "results.db");
+  try {
+    sql::require_file_name(p.db);  // refused now, not by the merge job
+  } catch (const sql::Error& e) {
+    throw InputError(e.what());
+  }
   p.out_dir = !a.out_dir.empty() ? absolute(a.out_dir) : fs::path(p.db).parent_path().string();
   const std::string db_name = fs::path(p.db).filename().string();
   const fs::file_status db_status = fs::status(p.db, ec);
@@ -307,12 +327,20 @@ Plan make_plan(const SlurmArgs& a) {
     p.array_file = p.out_dir + "/" + p.name + ".sbatch";
     p.merge_file = p.out_dir + "/" + p.name + ".merge.sbatch";
   }
+  refuse_control_characters("the cyclo binary", p.exe);
+  refuse_control_characters("the study", p.study);
+  refuse_control_characters(!a.db.empty() ? "--db" : "the database", p.db);
+  refuse_control_characters("--out-dir", p.out_dir);
+  refuse_control_characters("-o", p.array_file);
   return p;
 }
 
 // Runs `command` through the shell; returns its exit status and standard output.
 std::pair<int, std::string> capture(const std::string& command) {
+  // The shell and sbatch get the default SIGPIPE back (cyclo ignores it: runner/cli.cpp).
+  const auto sigpipe = std::signal(SIGPIPE, SIG_DFL);
   FILE* f = popen(command.c_str(), "r");
+  std::signal(SIGPIPE, sigpipe);
   if (!f) throw InputError("cannot run " + command);
   std::string out;
   std::array<char, 4096> buf;
@@ -395,7 +423,8 @@ void setup_slurm(CLI::App& sub, Action& action) {
                  "CPUs per task = simulations at a time in it (default 1)")
       ->check(integer_in(1, 1024));
   sub.add_option("--db", a->db, "The merged database (default: the study's db:, else results.db)")
-      ->type_name("FILE");
+      ->type_name("FILE")
+      ->check(database_name());
   sub.add_option("--out-dir", a->out_dir, "Where the shards and logs go (default: beside --db)")
       ->type_name("DIR");
   sub.add_option(

@@ -89,11 +89,50 @@ TEST_F(StudyFile, GeneratorsGiveTheirValues) {
   ASSERT_EQ(j.size(), 5u);
   const double expect[] = {1e-4, 1e-3, 1e-2, 1e-1, 1.0};
   for (int i = 0; i < 5; ++i) {
-    EXPECT_NEAR(j[i].value.profile.fd_step, expect[i], 1e-15 * expect[i] * 4) << i;
+    // The decimals typed, exactly: exp/log alone give 0.010000000000000005 for 1e-2, which
+    // `WHERE profile_fd_step = 0.01` would not find.
+    EXPECT_EQ(j[i].value.profile.fd_step, expect[i]) << i;
     EXPECT_EQ(j[i].value.profile.points, 1000 * (i + 1));
   }
-  EXPECT_EQ(j[0].value.profile.fd_step, 1e-4);  // ends are exact
-  EXPECT_EQ(j[4].value.profile.fd_step, 1.0);
+}
+
+// A generated value within 1e-12 relative of a decimal of at most 8 significant digits is
+// that decimal; any other value is left as computed.
+TEST(TypedDecimal, GeneratedValuesAreTheDecimalsAUserTypes) {
+  EXPECT_EQ(typed_decimal(0.010000000000000005), 0.01);  // logspace [1e-4, 1, 5], before
+  EXPECT_EQ(typed_decimal(0.0010000000000000002), 0.001);
+  EXPECT_EQ(typed_decimal(0.10000000000000006), 0.1);
+  EXPECT_EQ(typed_decimal(0.1 + 2 * 0.1), 0.3);  // 0.30000000000000004
+  EXPECT_EQ(typed_decimal(-(0.1 + 2 * 0.1)), -0.3);
+  EXPECT_EQ(typed_decimal(300.00000000000006), 300);
+  EXPECT_EQ(typed_decimal(12345678 * (1 + 4e-13)), 12345678);  // 8 digits
+  EXPECT_EQ(typed_decimal(1.2345678e-7 * (1 + 4e-13)), 1.2345678e-7);
+  // No decimal that short is that close: the value stays, bit for bit.
+  for (double x : {1.0 / 3, 4.0 / 3, 1.0 / 6, 2.0 / 7, 123456789.0, 1.23456789,
+                   0.3 * (1 + 1e-11), 0.3 * (1 - 1e-11), 5e-324, 1.7976931348623157e308})
+    EXPECT_EQ(typed_decimal(x), x) << x;
+  EXPECT_EQ(typed_decimal(0.0), 0.0);
+  EXPECT_TRUE(std::isinf(typed_decimal(INFINITY)));
+}
+
+TEST_F(StudyFile, LinspaceRangeAndCenteredGiveTypedDecimals) {
+  auto values = [&](const std::string& block) {
+    std::vector<double> d;
+    for (const auto& j : jobs(load_study(write(block)))) d.push_back(j.value.contact.damping);
+    return d;
+  };
+  using V = std::vector<double>;
+  // Computed, these are 0.30000000000000004; 0.09999999999999999, 0.19999999999999998,
+  // 0.39999999999999997; 0.19999999999999998, 0.09999999999999998.
+  EXPECT_EQ(values("  - grid: {contact.damping: {range: [0.1, 0.5, 0.1]}}\n"), (V{0.1, 0.2, 0.3, 0.4}));
+  EXPECT_EQ(values("  - grid: {contact.damping: {linspace: [0, 0.7, 8]}}\n"),
+            (V{0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7}));
+  EXPECT_EQ(values("  - centered: {center: {contact.damping: 0.3}, steps: {contact.damping: [0.1, 2]}}\n"),
+            (V{0.3, 0.4, 0.5, 0.2, 0.1}));
+  // range's stop is excluded as the decimal: 0.7 + 2 * 0.1 = 0.8999999999999999 is 0.9.
+  EXPECT_EQ(values("  - grid: {contact.damping: {range: [0.7, 0.9, 0.1]}}\n"), (V{0.7, 0.8}));
+  // Thirds are no short decimal: they stay as computed.
+  EXPECT_EQ(values("  - grid: {contact.damping: {linspace: [0, 1, 4]}}\n"), (V{0, 1.0 / 3, 2.0 / 3, 1}));
 }
 
 TEST_F(StudyFile, ListCenteredAndRandomBlocks) {
@@ -420,4 +459,58 @@ TEST_F(StudyFile, ADirectoryOrEmptyFileAsTheCaseIsNamedAsSuch) {
   } catch (const InputError& e) {
     EXPECT_EQ(std::string(e.what()), dir_.string() + ": is a directory, expected a study file (YAML)");
   }
+}
+
+// Valid YAML beyond what cyclo reads is refused at once, with its place: an alias bomb (10
+// levels of 10 aliases, 10^10 nodes from 850 bytes, which the duplicate-key check walked for
+// minutes), an alias inside the node it names (a crash) and nesting deeper than 100 levels
+// (past yaml-cpp's own limit it said "not valid YAML: bad file"). The files are in
+// tests/fuzz/regressions, which the fuzz targets replay.
+TEST(StudyYaml, AliasBombsCyclesAndDeepNestingAreRefusedWithTheirPlace) {
+  const std::string dir = std::string(CYCLO_SOURCE_DIR) + "/tests/fuzz/regressions/";
+  const std::pair<std::string, std::string> cases[] = {
+      {"study_alias_bomb.yaml",
+       ":13:47: the file's aliases stand for more than 1000000 values, lists and maps in all "
+       "(this one for 111111); write the values out or use fewer aliases"},
+      {"study_alias_cycle.yaml",
+       ":5:11: an alias inside the node it names: the value would contain itself without end"},
+      {"study_deep_nesting.yaml", ":4:107: lists and maps nested deeper than 100 levels"},
+  };
+  for (const auto& [file, expect] : cases) {
+    try {
+      load_study(dir + file);
+      ADD_FAILURE() << file << " was read";
+    } catch (const InputError& e) {
+      EXPECT_EQ(std::string(e.what()), dir + file + expect);
+    }
+    const auto o = test::run_cyclo("expand " + dir + file);
+    EXPECT_EQ(o.code, 2) << file;
+    EXPECT_EQ(o.out, "cyclo: error: " + dir + file + expect + "\n");
+  }
+}
+
+TEST_F(StudyFile, AliasesWithinTheBoundsAreRead) {
+  // One list of values for two keys.
+  const Study s = load_study(write("  - zip: {contact.damping: &d [100, 200], contact.friction.mu: *d}\n"
+                                   "  - grid: {profile.points: *d}\n"));
+  const auto j = jobs(s);
+  ASSERT_EQ(j.size(), 4u);
+  EXPECT_EQ(j[1].value.contact.damping, 200);
+  EXPECT_EQ(j[1].value.contact.friction.mu, 200);
+  EXPECT_EQ(j[3].value.profile.points, 200);
+}
+
+TEST_F(StudyFile, SweepNumbersBeyondADoubleAreRefusedWithTheirPlace) {
+  const std::string range = "that a double holds (0, or a magnitude from 4.9e-324 to 1.8e308)";
+  std::string e = error("  - grid: {contact.damping: [300, 1.0e-5000]}\n");
+  EXPECT_NE(e.find("study.yaml:4:35: contact.damping: expected a number " + range +
+                   ", got \"1.0e-5000\""),
+            std::string::npos)
+      << e;
+  e = error("  - grid: {contact.damping: {linspace: [1e-999, 300, 3]}}\n");
+  EXPECT_NE(e.find("study.yaml:4:40: contact.damping: linspace expects three numbers " + range),
+            std::string::npos)
+      << e;
+  e = error("  - list: [{solver.dt: 1e400}]\n");
+  EXPECT_NE(e.find("study.yaml:4:24: solver.dt: expected a number " + range), std::string::npos) << e;
 }
