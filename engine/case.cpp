@@ -17,7 +17,7 @@ CYCLO_ENUM_NAMES(Precision, "double", "single")
 CYCLO_ENUM_NAMES(ContactLaw, "impact", "hunt_crossley", "lankarani_nikravesh", "flores",
                  "kelvin_voigt")
 CYCLO_ENUM_NAMES(ContactPoints, "deepest", "all")
-CYCLO_ENUM_NAMES(ContactSearch, "window", "brute")
+CYCLO_ENUM_NAMES(ContactSearch, "window", "brute", "exact")
 CYCLO_ENUM_NAMES(StiffnessModel, "hertz", "constant")
 CYCLO_ENUM_NAMES(Ramp, "cubic", "linear")
 CYCLO_ENUM_NAMES(Integrator, "rk2", "rk2_midpoint", "rk4", "dopri5")
@@ -143,6 +143,10 @@ std::vector<CaseProblem> validate(const Case& c) {
   check.gt("contact.kelvin_voigt_stiffness", k.kelvin_voigt_stiffness, 0);
   check.ge("contact.friction.mu", k.friction.mu, 0);
   check.gt("contact.friction.transition_velocity", k.friction.transition_velocity, 0);
+  if (k.search == ContactSearch::exact && k.points == ContactPoints::all)
+    check.fail("contact.points",
+               "must be deepest with contact.search: exact (got all): the exact search finds "
+               "the one deepest point of the continuous profile, there are no points to sum");
 
   const auto& s = c.stiffness;
   check.gt("stiffness.youngs_modulus", s.youngs_modulus, 0);

@@ -18,7 +18,7 @@ enum class CurvatureMethod { circle3, fd, analytic };
 enum class Precision { double_, single };
 enum class ContactLaw { impact, hunt_crossley, lankarani_nikravesh, flores, kelvin_voigt };
 enum class ContactPoints { deepest, all };
-enum class ContactSearch { window, brute };
+enum class ContactSearch { window, brute, exact };
 enum class StiffnessModel { hertz, constant };
 enum class Ramp { cubic, linear };
 enum class Integrator { rk2, rk2_midpoint, rk4, dopri5 };
@@ -97,7 +97,7 @@ struct ContactOptions {
   double kelvin_voigt_stiffness = 1.0e8;  // K_lin [N/m]
   FrictionOptions friction;
   ContactPoints points = ContactPoints::deepest;
-  ContactSearch search = ContactSearch::window;
+  ContactSearch search = ContactSearch::window;  // exact: the continuous profile
 };
 
 struct StiffnessOptions {

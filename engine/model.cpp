@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "engine/detmath.h"
 #include "engine/tableau.h"
@@ -85,6 +86,8 @@ Model::Model(const Case& c)
       tableau(&cyclo::tableau(c.solver.integrator)),
       profile(build_profile(c.gearbox, c.profile, c.stiffness.r_max)),
       profile_index(build_profile_index(profile)),
+      exact_search(c.contact.search == ContactSearch::exact ? build_exact_search(c.gearbox)
+                                                            : ExactSearch{}),
       sleeves_ext(c.gearbox.sleeves),
       sleeves_int(c.gearbox.output.pins),
       lobes(c.gearbox.sleeves - 1),
@@ -151,8 +154,12 @@ Model::Model(const Case& c)
   }
 }
 
+constexpr double kNoParameter = std::numeric_limits<double>::quiet_NaN();
+
 ContactHistory::ContactHistory(const Model& m)
-    : in_contact(m.pairs(), 0), impact_velocity(m.pairs(), 0.0) {}
+    : in_contact(m.pairs(), 0),
+      impact_velocity(m.pairs(), 0.0),
+      parameter(kWheels * m.sleeves_ext, kNoParameter) {}
 
 Evaluation::Evaluation(const Model& m)
     : contact(m.pairs(), 0),
@@ -164,6 +171,7 @@ Evaluation::Evaluation(const Model& m)
       elastic(m.pairs(), 0.0),
       force(m.pairs(), 0.0),
       dissipation(m.pairs(), 0.0),
+      parameter(kWheels * m.sleeves_ext, kNoParameter),
       sleeve_force(m.sleeves_ext + m.sleeves_int, Eigen::Vector2d::Zero()) {}
 
 Workspace::Workspace(const Model& m)
@@ -243,6 +251,19 @@ PointForce contact_force(const Contact& c, double stiffness, double penetration,
   return {fn.force, fn.dissipation + std::abs(ft * vt), vn, rate};
 }
 
+// The force at one contact point, summed into pair p's totals.
+PointForce add_point_force(const Contact& c, int p, double stiffness, double penetration,
+                           const double* impact_velocity, const Eigen::Vector2d& normal,
+                           const Eigen::Vector2d& wheel_point, double sleeve_radius,
+                           Evaluation& out) {
+  const PointForce f = contact_force(c, stiffness, penetration, impact_velocity, normal,
+                                     wheel_point, c.sleeve.centre + sleeve_radius * normal);
+  out.elastic[p] += elastic_energy(c.m.law, stiffness, penetration);
+  out.force[p] += f.force;
+  out.dissipation[p] += f.dissipation;
+  return f;
+}
+
 struct WheelFrame {
   BodyMotion body;
   double cos, sin;                                             // of the wheel angle
@@ -268,6 +289,33 @@ void clear_pair(Evaluation& out, int p) {
   out.dissipation[p] = 0.0;
 }
 
+// The exact search's contact of wheel w and external sleeve k, whose centre is (sx, sy) in
+// the wheel frame: the stiffness from the exact radius at the deepest point, bounded as the
+// profile points' are (engine/profile.cpp, Model::profile_bounded).
+void exact_external_contact(const Model& m, const ContactHistory& history, const WheelFrame& wf,
+                            int w, int k, const BodyMotion& sleeve, double sx, double sy,
+                            Workspace& ws, Evaluation& out) {
+  const int p = m.pair_ext(w, k);
+  const ExactPoint e = deepest_point_exact(m.exact_search, sx, sy, history.parameter[p]);
+  out.parameter[p] = e.searched ? e.t : kNoParameter;
+  const double q = m.sleeve_radius_ext;
+  const double penetration = q - e.distance;  // computed once, here
+  clear_pair(out, p);
+  if (!(penetration > 0.0)) return;
+  const double R = bound_radius(e.radius, m.stiffness.r_max);
+  const ContactStiffness K = external_stiffness(m.stiffness, R, q);
+  const bool bounded =
+      m.stiffness.model == StiffnessModel::hertz && (R != e.radius || K.radius_bounded);
+  const int sb = Model::kSleeveExt0 + k;
+  Contact c{m, ws.force, Model::kWheel0 + w, sb, wf.body, sleeve, out.sleeve_force[k]};
+  const double* v0 = history.in_contact[p] ? &history.impact_velocity[p] : nullptr;
+  const Eigen::Vector2d normal = wf.to_global({e.nx, e.ny});
+  const Eigen::Vector2d wheel_point = wf.body.centre + wf.to_global({e.x, e.y});
+  const PointForce f =
+      add_point_force(c, p, K.stiffness, penetration, v0, normal, wheel_point, q, out);
+  record_pair(out, p, bounded, penetration, K.stiffness, f);
+}
+
 // Wheel w against external sleeve k: search in the wheel frame, then the force at the
 // deepest point (or at every interfering point, contact.points: all).
 void external_contact(const Model& m, const ContactHistory& history, const WheelFrame& wf, int w,
@@ -278,6 +326,10 @@ void external_contact(const Model& m, const ContactHistory& history, const Wheel
   const BodyMotion sleeve = body_motion(y, nq, sb);
   const Eigen::Vector2d d = sleeve.centre - wf.body.centre;
   const double sx = wf.cos * d.x() + wf.sin * d.y(), sy = -wf.sin * d.x() + wf.cos * d.y();
+  if (m.options.contact.search == ContactSearch::exact) {
+    exact_external_contact(m, history, wf, w, k, sleeve, sx, sy, ws, out);
+    return;
+  }
   const WheelProfile& prof = m.profile;
   const bool brute = m.options.contact.search == ContactSearch::brute;
   const int hp = w * m.sleeves_ext + k;
@@ -299,13 +351,7 @@ void external_contact(const Model& m, const ContactHistory& history, const Wheel
     const double dist = std::sqrt(d2);
     const Eigen::Vector2d normal = wf.to_global({(prof.x[i] - sx) / dist, (prof.y[i] - sy) / dist});
     const Eigen::Vector2d wheel_point = wf.body.centre + wf.to_global({prof.x[i], prof.y[i]});
-    const double K = m.profile_stiffness[i];
-    const PointForce f =
-        contact_force(c, K, delta, v0, normal, wheel_point, sleeve.centre + q * normal);
-    out.elastic[p] += elastic_energy(m.law, K, delta);
-    out.force[p] += f.force;
-    out.dissipation[p] += f.dissipation;
-    return f;
+    return add_point_force(c, p, m.profile_stiffness[i], delta, v0, normal, wheel_point, q, out);
   };
   const int deepest = nearest.index;
   const PointForce f = point(deepest, penetration, nearest.distance2);
@@ -422,6 +468,8 @@ void update_history(const Model& m, const Evaluation& at_new_state, ContactHisto
       history.impact_velocity[p] = at_new_state.rate[p];
     history.in_contact[p] = at_new_state.contact[p];
   }
+  if (m.options.contact.search == ContactSearch::exact)
+    history.parameter = at_new_state.parameter;
 }
 
 double kinetic_energy(const Model& m, const Eigen::VectorXd& y) {

@@ -6,12 +6,14 @@
 // Evaluation per RK stage (mjData). One evaluation is four named stages:
 //   kinematics     - driver motion, wheel frames, sleeve positions from the state;
 //   contact search - per wheel and external sleeve, the profile point nearest to the sleeve
-//                    centre (brute force or window search); per wheel and hole, the
-//                    internal sleeve's circle in the hole's circle;
+//                    centre (brute force or window search), or the nearest point of the
+//                    continuous profile (exact search, engine/exact_contact.h); per wheel
+//                    and hole, the internal sleeve's circle in the hole's circle;
 //   contact forces - penetration, stiffness, normal law, friction, applied to the bodies;
 //   solve          - eq. 2 for the accelerations and multipliers (torque_in is the driver's).
-// Contact history (the impact velocity v0 of Lankarani-Nikravesh and Flores) is read here
-// and updated by the caller after each accepted step only, never by trial stages.
+// Contact history (the impact velocity v0 of Lankarani-Nikravesh and Flores, the exact
+// search's warm start) is read here and updated by the caller after each accepted step
+// only, never by trial stages.
 #pragma once
 
 #include <Eigen/Core>
@@ -20,6 +22,7 @@
 
 #include "engine/case.h"
 #include "engine/contact.h"
+#include "engine/exact_contact.h"
 #include "engine/multibody.h"
 #include "engine/profile.h"
 
@@ -38,6 +41,7 @@ struct Model {
   // Geometry (MODEL.md §1).
   WheelProfile profile;                                     // wheel frame
   ProfileIndex profile_index;                               // start points of the window search
+  ExactSearch exact_search;                                 // search: exact only, else empty
   int sleeves_ext = 0, sleeves_int = 0;                     // z_k, pins
   int lobes = 0;                                            // z_s
   double sleeve_radius_ext = 0.0;                           // q [m]
@@ -76,6 +80,8 @@ struct ContactHistory {
   explicit ContactHistory(const Model& m);
   std::vector<char> in_contact;         // at the last accepted state
   std::vector<double> impact_velocity;  // v0 of the current contact [m/s]
+  std::vector<double> parameter;        // (external pairs) exact search: t of the deepest
+                                        // point [rad], NaN where there was none
 };
 
 // What one evaluation yields besides the derivative, per pair (flat arrays of pairs()).
@@ -90,6 +96,8 @@ struct Evaluation {
   std::vector<double> elastic;                // U [J]
   std::vector<double> force;                  // F_n [N]
   std::vector<double> dissipation;            // damping and friction power [W]
+  std::vector<double> parameter;              // (external pairs) exact search: t of the
+                                              // deepest point [rad], NaN: not searched
   std::vector<Eigen::Vector2d> sleeve_force;  // (sleeves_ext + sleeves_int) on each sleeve [N]
   double torque_in = 0.0;                     // driver torque on the input shaft [N m]
   double torque_out = 0.0;                    // [N m], along the output's -z rotation

@@ -139,6 +139,8 @@ TEST(CaseErrors, OutOfRangeValuesAreRefusedAtTheirLine) {
       {"solver:\n  t_end: 1e-6\n", "solver.t_end: must be at least 1e-05"},
       {"metrics:\n  window: [0.4, 0.7]\n", "metrics.window: must be [begin, end]"},
       {"bodies:\n  wheel: {mass: -1}\n", "bodies.wheel.mass: must be greater than 0"},
+      {"contact:\n  search: exact\n  points: all\n",
+       "case.yaml:3:11: contact.points: must be deepest with contact.search: exact (got all)"},
   };
   for (const auto& bad : cases) {
     const std::string e = error_of(bad.yaml);
@@ -166,6 +168,16 @@ TEST(CaseErrors, BisectionToleranceIsBoundedByThePointSpacing) {
   EXPECT_EQ(error_of("profile: {bisection_tol: 1e-15}"), "");
   EXPECT_NE(error_of("{}", {"profile.bisection_tol=0.5"})
                 .find("--set profile.bisection_tol=0.5: profile.bisection_tol: must be less than"),
+            std::string::npos);
+}
+
+// The exact search finds one deepest point: with it, contact.points has one meaning.
+TEST(CaseErrors, ExactSearchTakesTheDeepestPointOnly) {
+  EXPECT_EQ(error_of("contact: {search: exact}"), "");
+  EXPECT_EQ(error_of("contact: {search: exact, points: deepest}"), "");
+  EXPECT_EQ(error_of("contact: {search: brute, points: all}"), "");
+  EXPECT_NE(error_of("contact: {points: all}", {"contact.search=exact"})
+                .find("contact.points: must be deepest with contact.search: exact"),
             std::string::npos);
 }
 

@@ -1,5 +1,6 @@
 // contact.search: the window search must give the brute-force search's time series bit for
-// bit (same deepest point at every stage), for the deepest point and for all points.
+// bit (same deepest point at every stage), for the deepest point and for all points; the
+// exact search must not see the discretized profile at all.
 #include <gtest/gtest.h>
 
 #include <vector>
@@ -58,6 +59,37 @@ TEST(Search, WindowEqualsBruteWithAllPoints) {
   Case c;
   c.contact.points = ContactPoints::all;
   expect_identical(c, 0.01);
+}
+
+// search: exact looks at the continuous profile only, through a coarse table of a fixed
+// size: the same bits for any profile.points, discretization and curvature method.
+TEST(Search, ExactIgnoresTheDiscretization) {
+  Case paper;  // arc_length, fd, N = 4000
+  Case parametric = paper;
+  parametric.profile.discretization = Discretization::parametric;
+  parametric.profile.curvature = CurvatureMethod::circle3;
+  parametric.profile.points = 1000;
+  Case adaptive = paper;
+  adaptive.profile.discretization = Discretization::adaptive;
+  adaptive.profile.curvature = CurvatureMethod::analytic;
+  adaptive.profile.points = 16000;
+  const Series exact = run(paper, ContactSearch::exact, 0.05);
+  ASSERT_EQ(exact.result.termination, Termination::completed) << exact.result.failure_reason;
+  EXPECT_GT(exact.result.metric("force_ext_peak").value_or(0.0), 10.0);
+  for (const Case& c : {parametric, adaptive}) {
+    SCOPED_TRACE(testing::Message() << enum_name(c.profile.discretization) << " N = "
+                                    << c.profile.points);
+    const Series other = run(c, ContactSearch::exact, 0.05);
+    EXPECT_EQ(other.result.series_sha256, exact.result.series_sha256);
+    ASSERT_EQ(other.rows.rows.size(), exact.rows.rows.size());
+    for (size_t i = 0; i < exact.rows.rows.size(); ++i)
+      ASSERT_EQ(other.rows.rows[i], exact.rows.rows[i]) << "row " << i;
+    for (size_t i = 0; i < exact.result.metrics.size(); ++i)
+      EXPECT_EQ(other.result.metrics[i], exact.result.metrics[i]) << metric_names()[i];
+  }
+  // And it is another contact than the discretized one's.
+  EXPECT_NE(run(paper, ContactSearch::window, 0.05).result.series_sha256,
+            exact.result.series_sha256);
 }
 
 }  // namespace

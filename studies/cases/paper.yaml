@@ -32,7 +32,7 @@ contact:
   kelvin_voigt_stiffness: 1.0e8  # [N/m], kelvin_voigt only
   friction: {mu: 0.05, transition_velocity: 5.0e-5}   # [-], [m/s]
   points: deepest      # deepest | all
-  search: window       # window | brute
+  search: window       # window | brute | exact (the continuous profile; points: deepest)
 stiffness:
   model: hertz         # hertz | constant
   youngs_modulus: 2.06e11   # [Pa]
