@@ -1,7 +1,8 @@
-// The paper case and the parametric case for 0.5 s (MODEL.md §8): what statics,
-// kinematics, a quasi-static Hertz load distribution and the energy balance say the engine
-// must show, not recorded numbers. Two full simulations, one per case, recorded at every
-// step so that the window's statistics can be recomputed from the series.
+// The paper case, the parametric case and the paper case with the exact contact search, for
+// 0.5 s (MODEL.md §8): what statics, kinematics, a quasi-static Hertz load distribution and
+// the energy balance say the engine must show, not recorded numbers. Three full
+// simulations, one per case, recorded at every step so that the window's statistics can be
+// recomputed from the series.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -26,6 +27,13 @@ Case parametric_case() {
   c.profile.discretization = Discretization::parametric;
   c.profile.curvature = CurvatureMethod::circle3;
   c.contact.damping = 200.0;
+  return c;
+}
+
+// The paper case with the deepest point of the continuous profile (MODEL.md §4).
+Case exact_case() {
+  Case c;
+  c.contact.search = ContactSearch::exact;
   return c;
 }
 
@@ -132,6 +140,31 @@ QuasiStatic external_quasi_static(double wheel_torque) {
   return qs;
 }
 
+// The share of a lobe's parameter range (the profile parameter of a sleeve at its conjugate
+// position, t = sleeve angle - wheel angle, sweeps it at the constant rate omega_in/z_s)
+// where the exact curvature radius |R| = |R_epitrochoid - q| exceeds r_max, within the
+// loaded half (positive moment arm): around the two inflection points of each lobe.
+double bounded_share_of_loaded_lobe(double r_max) {
+  using C = std::complex<double>;
+  const C i1(0.0, 1.0);
+  const int n = 1'000'000;
+  long loaded = 0, bounded = 0;
+  for (int j = 0; j < n; ++j) {
+    const double t = 2 * M_PI / kLobes * (j + 0.5) / n;
+    const C p = kPitchRadius * std::exp(i1 * t) + kEccentricity * std::exp(i1 * kSleeves * t);
+    const C a = i1 * (kPitchRadius * std::exp(i1 * t) +
+                      kSleeves * kEccentricity * std::exp(i1 * kSleeves * t));
+    const C b = -(kPitchRadius * std::exp(i1 * t) +
+                  kSleeves * kSleeves * kEccentricity * std::exp(i1 * kSleeves * t));
+    const double rho = std::pow(std::abs(a), 3) / (a.real() * b.imag() - a.imag() * b.real());
+    const C normal = -i1 * a / std::abs(a);
+    if ((std::conj(p) * normal).imag() <= 0.0) continue;
+    ++loaded;
+    bounded += std::abs(rho - kSleeveRadius) > r_max;
+  }
+  return static_cast<double>(bounded) / loaded;
+}
+
 // ---- the run -------------------------------------------------------------------------
 
 // The summary channels of every row (engine/simulate.h), kept from the row before the
@@ -166,7 +199,8 @@ struct RecordedRun {
 // each case is one TEST (one simulation) with its checks in these named parts.
 class PhysicsChecks {
  public:
-  explicit PhysicsChecks(const RecordedRun& run) : r_(run.result), rows_(run.series.rows) {
+  PhysicsChecks(const RecordedRun& run, ContactSearch search)
+      : r_(run.result), rows_(run.series.rows), exact_(search == ContactSearch::exact) {
     // The window's rows as MetricsAccumulator takes them: t in [0.25, 0.5], equal steps.
     for (size_t i = 0; i < rows_.size(); ++i)
       if (rows_[i][kT] >= 0.25) {
@@ -311,7 +345,17 @@ class PhysicsChecks {
     // R_max = 1 m binds where |R| > 1 m or the concave |R| comes within 0.6% of q; neither
     // discretization has such a point (largest |R| 0.5-0.75 m next to the inflections,
     // concave |R| >= 0.00656 m), and the internal R* is 0.019 m.
-    EXPECT_EQ(m("radius_bounded_share"), 0.0);
+    if (!exact_) {
+      EXPECT_EQ(m("radius_bounded_share"), 0.0);
+      return;
+    }
+    // The exact radius passes through +-infinity at the inflection points, both in the
+    // loaded half of the lobe: |R| > 1 m over 0.15% of it. Contacts last beyond the loaded
+    // half (a third longer here), which dilutes the share, but not to half of it.
+    const double geometric = bounded_share_of_loaded_lobe(1.0);
+    EXPECT_NEAR(geometric, 0.00154, 0.00002);
+    EXPECT_LE(m("radius_bounded_share"), geometric);
+    EXPECT_GE(m("radius_bounded_share"), 0.5 * geometric);
   }
 
   void all() const {
@@ -325,18 +369,28 @@ class PhysicsChecks {
  private:
   const SimulationResult& r_;
   const std::vector<std::array<double, kColumns>>& rows_;
+  bool exact_;  // contact.search: exact
   size_t first_ = 0, count_ = 0;
 };
 
 TEST(Physics, PaperCase) {
   const RecordedRun run(paper_case());
-  const PhysicsChecks checks(run);
+  const PhysicsChecks checks(run, ContactSearch::window);
   checks.all();
+}
+
+TEST(Physics, ExactCase) {
+  const RecordedRun run(exact_case());
+  const PhysicsChecks checks(run, ContactSearch::exact);
+  checks.all();
+  // The exact curvature at the concave extreme of the flank.
+  EXPECT_NEAR(checks.m("stiffness_max"), hertz(1.0 / (1.0 / kSleeveRadius - 1.0 / 0.00656)),
+              0.005 * checks.m("stiffness_max"));
 }
 
 TEST(Physics, ParametricCase) {
   const RecordedRun run(parametric_case());
-  const PhysicsChecks checks(run);
+  const PhysicsChecks checks(run, ContactSearch::window);
   checks.all();
   // circle3 on 4000 points follows the exact curvature.
   EXPECT_NEAR(checks.m("stiffness_max"), hertz(1.0 / (1.0 / kSleeveRadius - 1.0 / 0.00656)),
