@@ -1,5 +1,7 @@
-# One test program per tests/test_*.cpp; every TEST becomes its own ctest entry.
+# One test program per tests/test_*.cpp; every TEST becomes its own ctest entry. The
+# programs listed as slow (over a minute under ASan) get the ctest label slow.
 include(GoogleTest)
+set(CYCLO_SLOW_TEST_PROGRAMS test_spectrum)
 file(GLOB CYCLO_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 foreach(src ${CYCLO_TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)
@@ -7,7 +9,11 @@ foreach(src ${CYCLO_TEST_SOURCES})
   target_link_libraries(${name} PRIVATE cyclo_runner GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE
     CYCLO_SOURCE_DIR="${PROJECT_SOURCE_DIR}" CYCLO_EXE="$<TARGET_FILE:cyclo>")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  set(labels "")
+  if(name IN_LIST CYCLO_SLOW_TEST_PROGRAMS)
+    set(labels LABELS slow)
+  endif()
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 ${labels})
 endforeach()
 
 # Benchmarks: programs, never tests (their figures go into the README).
