@@ -1,6 +1,9 @@
 // Wall time of the paper case (RK2, dt = 1e-5 s, 0.5 s): window search at N = 1000, 4000
-// and 16000 (median of 3: the cost should hardly depend on N), brute force at N = 4000
-// (one run), and the share of the series hash. Prints a Markdown table for the README.
+// and 16000 (median of 3: the cost should hardly depend on N), the exact search (median of
+// 3; N does not enter it), brute force at N = 4000 (one run), and the share of the series
+// hash. Prints a Markdown table for the README. Then the cost of the exact search against
+// the window search as the median of 7 interleaved rounds (a run of each, the ratio of their
+// CPU times): the shared machine's speed drifts between the table's rows.
 //
 //   bench_simulate [--quick]     (--quick: 0.05 s runs, for a smoke test)
 #include "engine/simulate.h"
@@ -10,6 +13,7 @@
 #include <cstdio>
 #include <cstring>
 #include <ctime>
+#include <string>
 #include <vector>
 
 #include "engine/sha256.h"
@@ -87,6 +91,7 @@ int main(int argc, char** argv) {
   const std::vector<Row> rows = {{1000, cyclo::ContactSearch::window, repeats},
                                  {4000, cyclo::ContactSearch::window, repeats},
                                  {16000, cyclo::ContactSearch::window, repeats},
+                                 {4000, cyclo::ContactSearch::exact, repeats},
                                  {4000, cyclo::ContactSearch::brute, 1}};
   std::printf("Paper case, RK2, dt = 1e-5 s, t_end = %g s (%s)\n\n", t_end,
               repeats > 1 ? "median of 3" : "one run");
@@ -94,17 +99,18 @@ int main(int argc, char** argv) {
       "| N     | search | build [s] | simulate wall [s] | simulate CPU [s] | per step [us] |\n");
   std::printf(
       "|-------|--------|-----------|-------------------|------------------|---------------|\n");
-  double steps = 0.0, cpu_4000 = 0.0;
+  double steps = 0.0, cpu_4000 = 0.0, cpu_exact = 0.0;
   for (const Row& row : rows) {
     const Timing t = measure(row.points, row.search, t_end, row.repeats);
     std::printf("| %5d | %-6s | %9.3f | %17.3f | %16.3f | %13.2f |%s\n", row.points,
-                row.search == cyclo::ContactSearch::window ? "window" : "brute", t.build, t.wall,
+                std::string(cyclo::enum_name(row.search)).c_str(), t.build, t.wall,
                 t.cpu, 1e6 * t.cpu / t.steps, t.completed ? "" : " (did not complete)");
     std::fflush(stdout);
     if (row.points == 4000 && row.search == cyclo::ContactSearch::window) {
       steps = t.steps;
       cpu_4000 = t.cpu;
     }
+    if (row.search == cyclo::ContactSearch::exact) cpu_exact = t.cpu;
   }
   const auto model = cyclo::build_model(cyclo::Case{});
   const size_t width = cyclo::channel_names(*model).size();
@@ -114,5 +120,24 @@ int main(int argc, char** argv) {
       " %.0f%% of the N = 4000 window run\n",
       hash, steps + 1, width, (steps + 1) * width * 8 / 1e6, (steps + 1) * width * 8 / 1e6 / hash,
       100.0 * hash / cpu_4000);
+  std::printf("exact / window, the table's medians: %.2f\n", cpu_exact / cpu_4000);
+
+  cyclo::Case c;
+  c.solver.t_end = t_end;
+  c.metrics.window = {0.5 * t_end, t_end};
+  const auto window = cyclo::build_model(c);
+  c.contact.search = cyclo::ContactSearch::exact;
+  const auto exact = cyclo::build_model(c);
+  std::vector<double> ratio;
+  for (int round = 0; round < (quick ? 1 : 7); ++round) {
+    const double c0 = thread_cpu_seconds();
+    cyclo::simulate(*window);
+    const double c1 = thread_cpu_seconds();
+    cyclo::simulate(*exact);
+    ratio.push_back((thread_cpu_seconds() - c1) / (c1 - c0));
+  }
+  std::sort(ratio.begin(), ratio.end());
+  std::printf("exact / window, interleaved rounds: median %.2f (%.2f-%.2f over %zu rounds)\n",
+              median(ratio), ratio.front(), ratio.back(), ratio.size());
   return 0;
 }
