@@ -1,5 +1,6 @@
 # The nightly reproducibility reference: short runs that together touch every
-# discretization, curvature method, contact law, stiffness model and integrator.
+# discretization, curvature method, contact law, stiffness model, contact search and
+# integrator.
 # Its metrics and series hashes are kept in golden.csv (cyclo repro --golden).
 study: nightly
 description: Nightly reference set — each discretization, curvature, contact law and integrator
@@ -24,3 +25,4 @@ sweep:
       - {solver.integrator: rk4}
       - {solver.integrator: dopri5, solver.rtol: 1.0e-5, solver.atol: 1.0e-8, solver.dt_max: 2.0e-5}
       - {solver.dt: 2.0e-5, solver.t_end: 0.05}
+      - {contact.search: exact}
