@@ -9,6 +9,7 @@ Run from the repository root: /usr/bin/python3 tests/test_plot.py [NAME_SUBSTRIN
 Prints 'N passed, N failed' at the end; exit 0 when none failed."""
 import contextlib
 import io
+import json
 import os
 import shutil
 import sqlite3
@@ -459,6 +460,36 @@ def test_spectrum_point_passing():
     fig = drawn("spectrum", "--dir", SIM, "--fmax", "500", "-o", path)
     assert not any(t.startswith("point passing") for t in legend_texts(fig.axes[0]))
     assert not inside(fig, fig.axes[0], near(pixels(path), "C2", tol=30)).any()
+
+
+def test_spectrum_several_runs():
+    """Several runs: one curve each in its own colour, named by --labels, each the run's own
+    spectrum; a discretized run's point-passing line in its colour and named; none for a
+    run of contact.search: exact (no points pass)."""
+    exact = out("sim_exact")
+    shutil.copytree(SIM, exact, dirs_exist_ok=True)
+    meta_path = os.path.join(exact, "metrics.json")
+    with open(meta_path) as f:
+        meta = json.load(f)
+    meta["case"]["contact"]["search"] = "exact"
+    with open(meta_path, "w") as f:
+        json.dump(meta, f)
+    single = drawn("spectrum", "--dir", SIM, "--fmax", "1000", "-o", out("spectrum_one.png"))
+    fig = drawn("spectrum", "--dir", SIM, exact, "--labels", "discretized,exact", "--fmax",
+                "1000", "-o", out("spectrum_two.png"))
+    ax = fig.axes[0]
+    curves = [ln for ln in ax.get_lines() if ln.get_label() in ("discretized", "exact")]
+    assert [c.get_label() for c in curves] == ["discretized", "exact"]
+    assert curves[0].get_color() != curves[1].get_color()
+    assert np.allclose(curves[0].get_ydata(), single.axes[0].get_lines()[0].get_ydata())
+    f_p = fx.POINTS * fx.F_IN / 15
+    passing = [t for t in legend_texts(ax) if "point passing" in t]
+    assert passing == ["discretized: point passing $N f_{in} / z_s$ = 1000 x 8.333 / 15 Hz = "
+                       f"{f_p:.4g} Hz"], passing
+    line = next(ln for ln in ax.get_lines() if ln.get_label().startswith("discretized: point"))
+    assert line.get_color() == curves[0].get_color()
+    alone = drawn("spectrum", "--dir", exact, "--fmax", "1000", "-o", out("spectrum_exact.png"))
+    assert not any("point passing" in t for t in legend_texts(alone.axes[0]))
 
 
 def test_profile_radius_panel():

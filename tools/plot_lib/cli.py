@@ -65,14 +65,16 @@ exactly: the bounded ones; `cyclo profile` reports their number on stderr).""",
 examples:
   tools/plot spectrum --db results.db --job 3fa2 -o spectrum.png
   tools/plot spectrum --dir out/paper --window 0.25 0.5 --logy -o spectrum.png
+  tools/plot spectrum --dir out/exact out/n1000 --labels exact,N=1000 --logy --fmax 3000 -o s.png
 
 Amplitude spectrum (numpy rfft, single-sided, a sinusoid of amplitude A shows A) of the
 channel over the steady-state window (--window, else the case's metrics.window), resampled
-to a uniform grid, mean removed, Hann window. Dashed lines: the mesh frequency z_k f_in
-(z_k sleeves, f_in = mean omega_in / 2 pi over the window) and its harmonics; dash-dotted:
-the point-passing frequency N f_in / z_s (N = profile.points of the run's case, z_s = z_k - 1
-lobes; 2222 Hz for the paper's gearbox), when it is within the plotted range (--fmax or
---xlim LO,HI to reach it).""",
+to a uniform grid, mean removed, Hann window; several runs are drawn over each other, one
+colour each. Dashed lines: the mesh frequency z_k f_in (z_k sleeves, f_in = mean omega_in /
+2 pi over the window, of the first run) and its harmonics; dash-dotted: the point-passing
+frequency N f_in / z_s (N = profile.points of the run's case, z_s = z_k - 1 lobes; 2222 Hz
+for the paper's gearbox; none for contact.search: exact), when it is within the plotted
+range (--fmax or --xlim LO,HI to reach it).""",
 }
 
 
@@ -174,8 +176,10 @@ def build_parser():
                    help="the bound R_max [m] to draw (default: found in the R column)")
     p.set_defaults(func=lambda a: _kind("profile_plot").profile(a))
 
-    p = _subparser(sub, "spectrum", "amplitude spectrum of the output torque of one run")
+    p = _subparser(sub, "spectrum",
+                   "amplitude spectrum of the output torque of one run, or of several")
     _run_options(p)
+    _labels(p, "run")
     p.add_argument("--channel", default="torque_out", help="the channel (default torque_out)")
     _window(p, "the steady-state window [s] (default: the case's metrics.window)")
     p.add_argument("--fmax", type=float, metavar="HZ",

@@ -172,7 +172,57 @@ def amplitude_spectrum(t, y):
 
 
 def spectrum(args):
-    run = load_runs(args, single=True)[0]
+    runs = load_runs(args)
+    if args.labels:
+        for r, name in zip(runs, draw.parse_labels(args.labels, len(runs), "one per run")):
+            r.label = name
+    several = len(runs) > 1
+    # One spectrum per run: (run, f, amp, f_in, window).
+    spectra = [_run_spectrum(args, run) for run in runs]
+    f_top = max(f[-1] for _, f, _, _, _ in spectra)
+    f_in = spectra[0][3]
+    z_k = runs[0].case_value("gearbox.sleeves", 16)
+    if args.xlim and args.fmax:
+        raise PlotError(f"--xlim {args.xlim} and --fmax {args.fmax:g}: expected one of them")
+    f_lo, f_max = draw.parse_limits(args.xlim, "--xlim") if args.xlim else (0, args.fmax or (
+        min(f_top, 8.5 * z_k * f_in) if f_in > 0 else f_top))
+    ylim = draw.parse_limits(args.ylim, "--ylim", args.logy) if args.ylim else None
+    fig, axes = draw.new_figure(args)
+    ax = axes[0][0]
+    colors = draw.colors(len(runs)) if several else ["C0"]
+    for (run, f, amp, _, _), color in zip(spectra, colors):
+        keep = (f >= f_lo) & (f <= f_max)
+        if args.xlim and keep.sum() < 2:
+            raise PlotError(f"--xlim {args.xlim}: fewer than 2 frequencies of the spectrum "
+                            f"(0..{f[-1]:.4g} Hz, step {f[1]:.3g} Hz) in the range")
+        ax.plot(f[keep], amp[keep], lw=0.8, color=color, label=run.label if several else None)
+    if f_in > 0:
+        _mark_harmonics(ax, z_k * f_in, f_lo, f_max, z_k)
+    for (run, _, _, run_f_in, _), color in zip(spectra, colors):
+        if run_f_in > 0:
+            _mark_point_passing(ax, run, run_f_in, z_k - 1, f_lo, f_max,
+                                color if several else POINT_PASSING_COLOR, several)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=8, loc="upper right", bbox_to_anchor=(1, 0.93))
+    ax.set_xlim(f_lo, f_max)
+    if args.logy:
+        ax.set_yscale("log")
+    if ylim:
+        ax.set_ylim(*ylim)
+    label = channel_label(spectra[0][0].resolve([args.channel])[0])
+    ax.set_xlabel(with_unit("Frequency", "Hz"))
+    ax.set_ylabel(with_unit(f"{label.name()} amplitude", label.unit))
+    windows = {w for *_, w in spectra}
+    t0, t1 = spectra[0][4]
+    span = f"t = {t0:g}..{t1:g} s" if len(windows) == 1 else "each run's window"
+    ax.set_title(f"{'' if several else runs[0].label + ': '}{span}, mean removed, Hann window",
+                 fontsize=9)
+    ax.grid(True, lw=0.3, alpha=0.5)
+    draw.save(fig, args)
+
+
+def _run_spectrum(args, run):
+    """(run, frequencies, amplitudes, f_in, (t0, t1)) of the channel over the run's window."""
     channel = run.resolve([args.channel])[0]
     have_speed = "omega_in" in run.columns
     d = run.get(["t", channel] + (["omega_in"] if have_speed else []))
@@ -181,35 +231,7 @@ def spectrum(args):
     f, amp = amplitude_spectrum(d["t"][sel], d[channel][sel])
     f_in = (np.mean(d["omega_in"][sel]) / (2 * np.pi) if have_speed
             else run.case_value("drive.speed_rpm", 0) / 60)
-    z_k = run.case_value("gearbox.sleeves", 16)
-    if args.xlim and args.fmax:
-        raise PlotError(f"--xlim {args.xlim} and --fmax {args.fmax:g}: expected one of them")
-    f_lo, f_max = draw.parse_limits(args.xlim, "--xlim") if args.xlim else (0, args.fmax or (
-        min(f[-1], 8.5 * z_k * f_in) if f_in > 0 else f[-1]))
-    ylim = draw.parse_limits(args.ylim, "--ylim", args.logy) if args.ylim else None
-    keep = (f >= f_lo) & (f <= f_max)
-    if args.xlim and keep.sum() < 2:
-        raise PlotError(f"--xlim {args.xlim}: fewer than 2 frequencies of the spectrum "
-                        f"(0..{f[-1]:.4g} Hz, step {f[1]:.3g} Hz) in the range")
-    fig, axes = draw.new_figure(args)
-    ax = axes[0][0]
-    ax.plot(f[keep], amp[keep], lw=0.8, color="C0")
-    if f_in > 0:
-        _mark_harmonics(ax, z_k * f_in, f_lo, f_max, z_k)
-        _mark_point_passing(ax, run, f_in, z_k - 1, f_lo, f_max)
-        if ax.get_legend_handles_labels()[0]:
-            ax.legend(fontsize=8, loc="upper right", bbox_to_anchor=(1, 0.93))
-    ax.set_xlim(f_lo, f_max)
-    if args.logy:
-        ax.set_yscale("log")
-    if ylim:
-        ax.set_ylim(*ylim)
-    label = channel_label(channel)
-    ax.set_xlabel(with_unit("Frequency", "Hz"))
-    ax.set_ylabel(with_unit(f"{label.name()} amplitude", label.unit))
-    ax.set_title(f"{run.label}: t = {t0:g}..{t1:g} s, mean removed, Hann window", fontsize=9)
-    ax.grid(True, lw=0.3, alpha=0.5)
-    draw.save(fig, args)
+    return run, f, amp, f_in, (t0, t1)
 
 
 def _steady_window(args, run, t):
@@ -238,19 +260,23 @@ POINT_PASSING_COLOR = "C2"
 
 def point_passing_frequency(run, f_in, z_s):
     """N f_in / z_s [Hz]: the rate at which the N profile points of a wheel pass one sleeve
-    (z_s lobes; MODEL.md §1-2); None when the run's case does not give N."""
+    (z_s lobes; MODEL.md §1-2); None when the run's case does not give N, or when its contact
+    search is exact (the continuous profile: no points pass)."""
+    if run.case_value("contact.search") == "exact":
+        return None
     n = run.case_value("profile.points")
     if not isinstance(n, (int, float)) or n <= 0 or z_s <= 0:
         return None
     return n * f_in / z_s
 
 
-def _mark_point_passing(ax, run, f_in, z_s, f_lo, f_max):
-    """A labelled line at the point-passing frequency, when it is in the plotted range."""
+def _mark_point_passing(ax, run, f_in, z_s, f_lo, f_max, color, named):
+    """A labelled line at the run's point-passing frequency, when it is in the plotted
+    range; named: the label says which run."""
     f_p = point_passing_frequency(run, f_in, z_s)
     if f_p is None or not f_lo <= f_p <= f_max:
         return
     n = run.case_value("profile.points")
-    ax.axvline(f_p, color=POINT_PASSING_COLOR, lw=1.0, ls="-.",
-               label=f"point passing $N f_{{in}} / z_s$ = {n:g} x {f_in:.4g} / {z_s} Hz = "
-                     f"{f_p:.4g} Hz")
+    ax.axvline(f_p, color=color, lw=1.0, ls="-.",
+               label=f"{run.label + ': ' if named else ''}point passing $N f_{{in}} / z_s$ = "
+                     f"{n:g} x {f_in:.4g} / {z_s} Hz = {f_p:.4g} Hz")
