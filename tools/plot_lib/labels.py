@@ -150,6 +150,11 @@ def axis_label(names):
     return with_unit(quantity, labels[0].unit)
 
 
+def parameter_column(key):
+    """A swept key's column in the views v_<study> (dots become _, db/results.cpp)."""
+    return key.replace(".", "_")
+
+
 def parameter_label(key):
     name, _, unit = PARAMETERS.get(key, (key, "", ""))
     return with_unit(name, unit)

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import queries
 from .labels import compress_names
 
 APPLICATION_ID = 0x6379636C  # "cycl", kApplicationId in db/results.cpp
@@ -116,22 +117,18 @@ class Database:
     # --- studies ---------------------------------------------------------------------
 
     def study(self, name):
-        names = [r[0] for r in self.con.execute("SELECT name FROM studies ORDER BY name")]
+        names = queries.study_names(self.con)
         if not names:
             raise PlotError(f"{self.path}: no study in the database (an empty database; "
                             "`cyclo run STUDY.yaml` fills it)")
-        row = self.con.execute("SELECT swept_json, metrics_json FROM studies WHERE name = ?",
-                               (name,)).fetchone()
-        if row is None:
+        record = queries.study(self.con, name)
+        if record is None:
             raise PlotError(f"{self.path}: no study '{name}'; studies: {', '.join(names)}")
-        return Study(name, json.loads(row[0]), json.loads(row[1]))
+        return Study(name, record["swept"], record["metrics"])
 
     def study_jobs(self, study, metric):
         """The finished jobs of a study with their swept values and one metric."""
-        rows = self.con.execute(
-            "SELECT sj.idx, sj.job, j.status, (SELECT value FROM metrics m WHERE m.job = sj.job "
-            "AND m.name = ?) FROM study_jobs sj JOIN jobs j ON j.id = sj.job WHERE sj.study = ? "
-            "ORDER BY sj.idx", (metric, study.name)).fetchall()
+        rows = queries.study_job_metric(self.con, study.name, metric)
         if not rows:
             raise PlotError(f"{self.path}: study '{study.name}' has no jobs")
         finished = [r for r in rows if r[2] in FINISHED]
@@ -139,9 +136,7 @@ class Database:
             raise PlotError(f"{self.path}: study '{study.name}' has no finished jobs "
                             f"({len(rows)} pending; `cyclo run` runs them)")
         params = {}
-        for job, key, value in self.con.execute(
-                "SELECT p.job, p.key, p.value FROM parameters p JOIN study_jobs sj ON "
-                "sj.job = p.job WHERE sj.study = ?", (study.name,)):
+        for job, key, value in queries.study_parameters(self.con, study.name):
             params.setdefault(job, {})[key] = value
         return [StudyJob(i, j, s, params.get(j, {}), v) for i, j, s, v in finished], \
             len(rows) - len(finished)
@@ -151,8 +146,7 @@ class Database:
     def resolve_job(self, prefix):
         if not re.fullmatch(r"[0-9a-fA-F]+", prefix):
             raise PlotError(f"'{prefix}': a job id is hexadecimal (a prefix of one will do)")
-        ids = [r[0] for r in self.con.execute(
-            "SELECT id FROM jobs WHERE id LIKE ? || '%' ORDER BY id LIMIT 6", (prefix.lower(),))]
+        ids = queries.jobs_by_prefix(self.con, prefix.lower(), 6)
         if not ids:
             raise PlotError(f"{self.path}: no job {prefix}")
         if len(ids) > 1:
@@ -163,10 +157,8 @@ class Database:
 
     def series(self, prefix):
         job = self.resolve_job(prefix)
-        status, case_json = self.con.execute(
-            "SELECT status, case_json FROM jobs WHERE id = ?", (job,)).fetchone()
-        row = self.con.execute("SELECT columns_json, data FROM timeseries WHERE job = ?",
-                               (job,)).fetchone()
+        status, case_json = queries.job(self.con, job)
+        row = queries.job_series(self.con, job)
         if row is None:
             raise PlotError(f"{self.path}: job {job[:12]} ({status}) has no stored time series "
                             "(a study stores them with `timeseries: {every: N}`)")
@@ -175,7 +167,7 @@ class Database:
         if not columns or values.size % len(columns):
             raise PlotError(f"{self.path}: job {job[:12]}: a damaged time series")
         matrix = values.reshape(-1, len(columns))
-        params = dict(self.con.execute("SELECT key, value FROM parameters WHERE job = ?", (job,)))
+        params = queries.job_parameters(self.con, job)
         return Series(job[:8], columns, lambda idx: matrix[:, idx], _json_or_empty(case_json),
                       status, params)
 

@@ -104,22 +104,28 @@ def sweep(args):
     jobs, more = _split_bad(jobs, args.omit_failed)
     notes += more
     xaxis = Axis([j.params.get(xkey) for j in jobs])
-    groups = {}
-    for j in jobs:  # one line per combination of the --by values
-        groups.setdefault(tuple(j.params.get(k) for k in bykeys), []).append(j)
-    byaxes = [Axis([j.params.get(k) for j in jobs]) for k in bykeys]
-    order = sorted(groups, key=lambda g: [a.values.index(v) for a, v in zip(byaxes, g)])
+    groups, order = group_by(jobs, bykeys)
     names = draw.parse_labels(args.labels, len(order), "one per line") if args.labels else None
     fig, axes = draw.new_figure(args, note_band=True)
     ax = axes[0][0]
     for i, (value, color) in enumerate(zip(order, draw.colors(len(groups)))):
         label = names[i] if names else ", ".join(
             parameter_value(k, v) for k, v in zip(bykeys, value)) or None
-        notes += _draw_group(ax, groups[value], xkey, xaxis, color, label)
-    _finish_sweep(ax, args, study, xkey, metric, xaxis, groups, bykeys)
+        notes += draw_group(ax, groups[value], xkey, xaxis, color, label)
+    finish_sweep(ax, args, study, xkey, metric, xaxis, groups, bykeys)
     if notes:
         draw.add_note(fig, "; ".join(dict.fromkeys(notes)))
     draw.save(fig, args)
+
+
+def group_by(jobs, keys):
+    """Jobs by their values of keys (one line each), and the lines in the keys' order."""
+    groups = {}
+    for j in jobs:
+        groups.setdefault(tuple(j.params.get(k) for k in keys), []).append(j)
+    axes = [Axis([j.params.get(k) for j in jobs]) for k in keys]
+    order = sorted(groups, key=lambda g: [a.values.index(v) for a, v in zip(axes, g)])
+    return groups, order
 
 
 def _split_bad(jobs, omit):
@@ -131,7 +137,7 @@ def _split_bad(jobs, omit):
     return [j for j in jobs if j.status == "done"], [f"omitted: {text} jobs"]
 
 
-def _draw_group(ax, jobs, xkey, xaxis, color, label):
+def draw_group(ax, jobs, xkey, xaxis, color, label):
     """One line: the mean of the done jobs at each x; diverged and failed jobs as crosses
     at their value, or at the bottom edge when their metric is undefined."""
     notes = []
@@ -159,7 +165,7 @@ def _draw_group(ax, jobs, xkey, xaxis, color, label):
     return notes
 
 
-def _finish_sweep(ax, args, study, xkey, metric, xaxis, groups, bykeys):
+def finish_sweep(ax, args, study, xkey, metric, xaxis, groups, bykeys):
     logx = xaxis.auto_log() if args.logx is None else args.logx
     if logx:
         if not (xaxis.numeric and xaxis.values[0] > 0):
