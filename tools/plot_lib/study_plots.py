@@ -145,14 +145,16 @@ def draw_group(ax, jobs, xkey, xaxis, color, label):
     undefined = sum(j.status == "done" and j.value is None for j in jobs)
     if undefined:
         notes.append(f"{undefined} done jobs with an undefined metric not shown")
-    xs = sorted({xaxis.position(j.params.get(xkey)) for j in done})
-    means = [np.mean([j.value for j in done if xaxis.position(j.params.get(xkey)) == x])
-             for x in xs]
+    at = [xaxis.position(j.params.get(xkey)) for j in done]
+    values = {}  # x -> the values there, in job order
+    for x, j in zip(at, done):
+        values.setdefault(x, []).append(j.value)
+    xs = sorted(values)
+    means = [np.mean(values[x]) for x in xs]
     if len(done) > len(xs):
         notes.append("several jobs per point (other swept keys vary): lines join the means, "
                      "--where KEY=VALUE picks one")
-        ax.scatter([xaxis.position(j.params.get(xkey)) for j in done], [j.value for j in done],
-                   s=9, color=color, alpha=0.5)
+        ax.scatter(at, [j.value for j in done], s=9, color=color, alpha=0.5)
     ax.plot(xs, means, "o-", color=color, ms=4, lw=1.2, label=label)
     for status, marker in BAD_MARKERS.items():
         bad = [j for j in jobs if j.status == status]
@@ -162,6 +164,9 @@ def draw_group(ax, jobs, xkey, xaxis, color, label):
         edge = [xaxis.position(j.params.get(xkey)) for j in bad if j.value is None]
         ax.scatter(edge, [0.03] * len(edge), marker=marker, s=45, color=color, zorder=3,
                    transform=ax.get_xaxis_transform(), clip_on=False)
+        if edge:  # drawn in axes coordinates along y: the x range must still hold them
+            ax.dataLim.update_from_data_x(np.asarray(edge, dtype=float), ignore=False)
+            ax.autoscale_view()
     return notes
 
 
