@@ -134,34 +134,30 @@ class StudyPage:
         from . import report_plots  # matplotlib: only for a study's figures
         study = Study(self.name, self.swept, self.record["metrics"])
         out, skipped = [], []
-        if self.stats:
+        if self.stats:  # the members' statistics per design point
             keys = [k for k in self.swept if k != report_plots.PERTURBATION]
-            points = self.stats_points(keys)
+            points, plot = self.stats_points(keys), report_plots.ensemble_plot
         else:
             keys = list(self.swept)
-        finished = [r for r in self.rows if self.col(r, "status") in FINISHED]
+            points = [StudyJob(self.col(r, "idx"), self.col(r, "job"), self.col(r, "status"),
+                               self.params(r), r) for r in self.rows
+                      if self.col(r, "status") in FINISHED]
+            plot = report_plots.sweep_plot
         for metric in self.metrics:
+            if self.stats:
+                pts = [StudyJob(p.idx, p.job, p.status, p.params, p.value[metric])
+                       for p in points]
+                defined = any(p.value[0] is not None for p in pts)
+            else:
+                pts = [StudyJob(p.idx, p.job, p.status, p.params, self.col(p.value, metric))
+                       for p in points]
+                defined = any(p.value is not None for p in pts)
             for key in keys:
-                if self.stats:
-                    pts = [StudyJob(p.idx, p.job, "done", p.params, p.value[metric])
-                           for p in points]
-                    values = {str(p.params.get(key)) for p in pts}
-                    if len(values) < 2 or all(p.value[0] is None for p in pts):
-                        skipped.append(f"{metric} against {key}")
-                        continue
-                    fig, notes, by = report_plots.ensemble_plot(study, key, metric, pts, keys)
-                    n = len(pts)
-                else:
-                    jobs = [StudyJob(self.col(r, "idx"), self.col(r, "job"),
-                                     self.col(r, "status"), self.params(r), self.col(r, metric))
-                            for r in finished]
-                    values = {str(j.params.get(key)) for j in jobs}
-                    if len(values) < 2 or all(j.value is None for j in jobs):
-                        skipped.append(f"{metric} against {key}")
-                        continue
-                    fig, notes, by = report_plots.sweep_plot(study, key, metric, jobs, keys)
-                    n = len(jobs)
-                image, mime = report_plots.render(fig, n)
+                if not defined or len({p.params.get(key) for p in pts}) < 2:
+                    skipped.append(f"{metric} against {key}")
+                    continue
+                fig, notes, by = plot(study, key, metric, pts, keys)
+                image, mime = report_plots.render(fig, len(pts))
                 caption = esc(report_plots.caption_of(key, metric, by, notes))
                 used = [parameter_column(k) for k in [key] + ([by] if by else [])]
                 caption += sql_details(self.figure_sql(used, metric),

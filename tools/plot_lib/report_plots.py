@@ -9,7 +9,7 @@ from types import SimpleNamespace
 import numpy as np
 
 from . import draw, study_plots
-from .labels import metric_label, parameter_label, parameter_value, value_text
+from .labels import metric_label, parameter_label, parameter_value
 from .source import StudyJob
 
 plt = draw.plt
@@ -28,7 +28,7 @@ def options():
 
 def line_key(key, keys, jobs):
     """The other swept key with the fewest distinct values (2..MAX_LINES), else None."""
-    counts = {k: len({value_text(j.params.get(k)) for j in jobs}) for k in keys if k != key}
+    counts = {k: len({j.params.get(k) for j in jobs}) for k in keys if k != key}
     fit = [k for k, n in counts.items() if 2 <= n <= MAX_LINES]
     return min(fit, key=lambda k: counts[k]) if fit else None
 
