@@ -25,6 +25,13 @@ add_test(NAME plot COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_plo
 set_tests_properties(plot PROPERTIES TIMEOUT 300 LABELS python
                      ENVIRONMENT "CYCLO_EXE=$<TARGET_FILE:cyclo>")
 
+# tools/report and the nightly history page in headless Chromium, on databases made by the
+# preset's own cyclo (two real nightly runs); the README's Python example.
+add_test(NAME report COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_report.py
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(report PROPERTIES TIMEOUT 300 LABELS python
+                     ENVIRONMENT "CYCLO_EXE=$<TARGET_FILE:cyclo>")
+
 # The nightly study against its golden file: cross-machine reproducibility (MODEL.md §9).
 add_test(NAME nightly_golden COMMAND cyclo repro --golden ${PROJECT_SOURCE_DIR}/studies/nightly/golden.csv)
 set_tests_properties(nightly_golden PROPERTIES TIMEOUT 600 LABELS slow)

@@ -7,10 +7,11 @@ CYCLO_ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 # Debian packages of every dependency (../shared/notes/debian-packages.md).
 CYCLO_PACKAGES=(cmake ninja-build g++ git pkg-config libeigen3-dev libsqlite3-dev sqlite3
   libspdlog-dev libfmt-dev libyaml-cpp-dev libgtest-dev libgmock-dev libcli11-dev
-  libbenchmark-dev python3 python3-numpy python3-matplotlib)
+  libbenchmark-dev python3 python3-numpy python3-matplotlib python3-pandas)
 
-# What only the test suite needs (tools/test installs these; tools/cyclo does not).
-CYCLO_TEST_PACKAGES=()
+# What only the test suite needs (tools/test installs these; tools/cyclo does not): headless
+# Chromium for tests/test_report.py.
+CYCLO_TEST_PACKAGES=(chromium chromium-driver python3-selenium)
 
 cyclo_as_root() {
   if [ "$(id -u)" -eq 0 ]; then "$@"; else sudo "$@"; fi
