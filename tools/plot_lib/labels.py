@@ -150,6 +150,11 @@ def axis_label(names):
     return with_unit(quantity, labels[0].unit)
 
 
+def plain(text):
+    """A label without matplotlib's math markup, for HTML: N/m$^{1.5}$ -> N/m^1.5."""
+    return re.sub(r"\$\^\{([^}]*)\}\$", r"^\1", text)
+
+
 def parameter_column(key):
     """A swept key's column in the views v_<study> (dots become _, db/results.cpp)."""
     return key.replace(".", "_")

@@ -15,7 +15,7 @@ import sys
 import tempfile
 
 from . import queries
-from .labels import metric_label, parameter_column, parameter_label
+from .labels import metric_label, parameter_column, parameter_label, plain
 from .report_page import (data_table, duration, esc, facts, figure, page,
                           sql_details, static_table)
 from .source import FINISHED, Database, PlotError, Study, StudyJob
@@ -107,12 +107,12 @@ class StudyPage:
         wall = sum(r[2] or 0 for r in counts.values())
         started = [r[5] for r in counts.values() if r[5]]
         finished = [r[6] for r in counts.values() if r[6]]
-        span = f"; first job started {esc(min(started))}, last finished {esc(max(finished))}" \
-            if started and finished else ""
+        span = (f"; the first job started {esc(min(started))}, the last finished "
+                f"{esc(max(finished))} (UTC)" if started and finished else "")
         summary = ", ".join(f"{counts[s][1]} {s}" for s in STATUSES if s in counts)
         return ("<h3>Jobs by status</h3>"
                 f"<p>{total} jobs: {esc(summary)}; wall time {duration(wall)} summed over the "
-                f"jobs{span} (UTC).</p>"
+                f"jobs{span}.</p>"
                 + static_table(["status", "jobs", "wall time, total", "mean", "longest"], rows,
                                numeric={1, 2, 3, 4})
                 + sql_details(queries.literal(queries.STATUS_COUNTS, self.name)))
@@ -123,7 +123,7 @@ class StudyPage:
         return ("<h3>Definition</h3>"
                 + facts([("stored", esc(r["created"])), ("swept keys", esc(", ".join(
                     self.swept)) or "none"), ("--set overrides", sets)])
-                + f"<pre>{esc(r['yaml_text'])}</pre>"
+                + (f"<pre>{esc(r['yaml_text'])}</pre>" if r["yaml_text"] else "")
                 + (f"<details><summary>its case file</summary><pre>{esc(r['case_text'])}</pre>"
                    "</details>" if r["case_text"] else "")
                 + sql_details(queries.literal(queries.STUDY, self.name)))
@@ -208,9 +208,9 @@ class StudyPage:
         out = []
         for c in columns:
             if c in swept:
-                out.append(f"{swept[c]}: {parameter_label(swept[c])}")
+                out.append(f"{swept[c]}: {plain(parameter_label(swept[c]))}")
             elif c in self.record["metrics"]:
-                out.append(metric_label(c))
+                out.append(plain(metric_label(c)))
             else:
                 out.append(c)
         return out

@@ -40,14 +40,6 @@ def compact(v):
     return v
 
 
-def number(v, digits=4):
-    if v is None:
-        return ""
-    if isinstance(v, int):
-        return str(v)
-    return f"{v:.{digits}g}"
-
-
 def duration(seconds):
     if seconds is None:
         return ""

@@ -9,7 +9,7 @@ from types import SimpleNamespace
 import numpy as np
 
 from . import draw, study_plots
-from .labels import metric_label, parameter_label, parameter_value
+from .labels import metric_label, parameter_label, parameter_value, plain
 from .source import StudyJob
 
 plt = draw.plt
@@ -111,4 +111,4 @@ def caption_of(key, metric, by, notes):
     text = f"{metric_label(metric)} against {parameter_label(key)}"
     if by:
         text += f"; a line per {parameter_label(by)}"
-    return text + "".join(f"; {n}" for n in notes)
+    return plain(text + "".join(f"; {n}" for n in notes))
