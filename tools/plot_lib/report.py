@@ -276,12 +276,12 @@ class StudyPage:
 
 def study_report(db_path, studies, metrics):
     db = Database(db_path)
-    names = studies or queries.study_names(db.con)
+    names = list(dict.fromkeys(studies or queries.study_names(db.con)))
     if not names:
         db.study("")  # the message of an empty database
     with db.con:  # one snapshot: a study running into the database changes nothing here
         db.con.execute("BEGIN")
-        sections = [StudyPage(db, n, metrics).html() for n in dict.fromkeys(names)]
+        sections = [StudyPage(db, n, metrics).html() for n in names]
     now = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     nav = ("<nav class=\"studies\">Studies: " + "".join(
         f"<a href=\"#{esc('study-' + n)}\">{esc(n)}</a>" for n in names) + "</nav>"
