@@ -27,26 +27,27 @@ def _source(path):
 
 
 def schema_sql():
-    m = re.search(r'kSchemaSql = R"sql\((.*?)\)sql"', _source("db/results.cpp"), re.S)
-    assert m, "kSchemaSql not found in db/results.cpp"
+    m = re.search(r'kSchemaSql = R"sql\((.*?)\)sql"', _source("db/schema.cpp"), re.S)
+    assert m, "kSchemaSql not found in db/schema.cpp"
     return m.group(1)
 
 
 def schema_ids():
-    app = re.search(r"kApplicationId = (0x[0-9a-fA-F]+)", _source("db/results.cpp"))
+    app = re.search(r"kApplicationId = (0x[0-9a-fA-F]+)", _source("db/schema.cpp"))
     version = re.search(r"kSchemaVersion = (\d+)", _source("db/results.h"))
     return int(app.group(1), 16), int(version.group(1))
 
 
-def view_sql(study, swept, metrics):
-    """The view db/results.cpp view_sql() creates."""
-    cols = ["sj.idx AS idx", "sj.job AS job", "j.status AS status"]
-    cols += [f"(SELECT value FROM parameters WHERE job = sj.job AND key = '{k}') AS "
+def view_sql(study_id, study, swept, metrics, key_ids):
+    """The view db/schema.cpp Schema::refresh_view() creates."""
+    cols = ["sj.idx AS idx", "j.hash AS job", "j.status AS status"]
+    cols += [f"(SELECT value FROM parameters WHERE job = sj.job AND key = {key_ids[k]}) AS "
              f"\"{k.replace('.', '_')}\"" for k in swept]
-    cols += [f"(SELECT value FROM metrics WHERE job = sj.job AND name = '{m}') AS \"{m}\""
-             for m in metrics]
+    cols += [f'm."{m}" AS "{m}"' for m in metrics]
+    cols += ["0 AS stale_metrics"]
     return (f'CREATE VIEW "v_{study}" AS SELECT\n  ' + ",\n  ".join(cols) +
-            f"\nFROM study_jobs sj JOIN jobs j ON j.id = sj.job\nWHERE sj.study = '{study}'")
+            "\nFROM study_jobs sj JOIN jobs j ON j.id = sj.job LEFT JOIN metrics m ON m.job = "
+            f"sj.job\nWHERE sj.study = {study_id}")
 
 
 def job_id(name):
@@ -59,26 +60,44 @@ def empty_db(path):
     con.executescript(schema_sql())
     con.execute(f"PRAGMA application_id = {app}")
     con.execute(f"PRAGMA user_version = {version}")
-    con.execute("INSERT INTO provenance VALUES ('p1', '0.1', 'abc', 0, 'g++', '-O2', 'Release', "
-                "'3.4', '3.40', '0.7', 'host', 1)")
+    con.execute("INSERT INTO provenance VALUES (1, 'p1', '0.1', 'abc', 0, 'g++', '-O2', "
+                "'Release', '3.4', '3.40', '0.7', 'host', 1)")
+    for name in METRICS:
+        con.execute("INSERT INTO metric_definitions (name, version, column_name, label, unit, "
+                    "meaning) VALUES (?, 1, ?, ?, '', '')", (name, name, name))
+        con.execute(f'ALTER TABLE metrics ADD COLUMN "{name}" REAL')
     con.commit()
     return con
 
 
+def _job_row(con, jid):
+    return con.execute("SELECT id FROM jobs WHERE hash = ?", (jid,)).fetchone()[0]
+
+
 def add_study(con, name, swept, jobs):
     """jobs: list of (id, params dict, status, metrics dict, case dict)."""
-    con.execute("INSERT INTO studies VALUES (?, '', '', '[]', '', '', ?, ?, "
-                "'2024-01-01T00:00:00Z')", (name, json.dumps(swept), json.dumps(METRICS)))
+    cur = con.execute("INSERT INTO studies (name, description, yaml_text, sets_json, case_text, "
+                      "definition_sha256, swept_json, base, created) VALUES (?, '', '', '[]', "
+                      "'', '', ?, NULL, '2024-01-01T00:00:00Z')", (name, json.dumps(swept)))
+    study_id = cur.lastrowid
+    key_ids = {}
+    for k in swept:
+        con.execute("INSERT OR IGNORE INTO keys (name) VALUES (?)", (k,))
+        key_ids[k] = con.execute("SELECT id FROM keys WHERE name = ?", (k,)).fetchone()[0]
     for idx, (jid, params, status, metrics, case) in enumerate(jobs):
-        con.execute("INSERT OR IGNORE INTO jobs (id, case_json, status, provenance_id) "
+        con.execute("INSERT OR IGNORE INTO jobs (hash, case_diff, status, provenance) "
                     "VALUES (?, ?, ?, ?)", (jid, json.dumps(case), status,
-                                            None if status == "pending" else "p1"))
+                                            None if status == "pending" else 1))
+        row = _job_row(con, jid)
         con.executemany("INSERT OR IGNORE INTO parameters VALUES (?, ?, ?)",
-                        [(jid, k, v) for k, v in params.items()])
-        con.executemany("INSERT OR IGNORE INTO metrics VALUES (?, ?, ?)",
-                        [(jid, k, v) for k, v in metrics.items()])
-        con.execute("INSERT INTO study_jobs VALUES (?, ?, ?)", (name, idx, jid))
-    con.execute(view_sql(name, swept, METRICS))
+                        [(row, key_ids[k], v) for k, v in params.items()])
+        if metrics:
+            names = list(metrics)
+            con.execute(f"INSERT OR REPLACE INTO metrics (job, {', '.join(names)}) VALUES "
+                        f"({', '.join('?' * (len(names) + 1))})",
+                        [row] + [metrics[k] for k in names])
+        con.execute("INSERT INTO study_jobs VALUES (?, ?, ?)", (study_id, idx, row))
+    con.execute(view_sql(study_id, name, swept, METRICS, key_ids))
 
 
 def p2p(h, c):
@@ -140,7 +159,7 @@ def study_db(path):
     for seed, key in enumerate([(1e-2, 200), (1e-2, 300)]):
         columns, rows = series(seed)
         con.execute("INSERT INTO timeseries VALUES (?, 10, ?, ?)",
-                    (ids[key], json.dumps(columns), rows.astype("<f8").tobytes()))
+                    (_job_row(con, ids[key]), json.dumps(columns), rows.astype("<f8").tobytes()))
     laws = [(job_id(f"{law},{n}"), {"contact.law": law, "profile.points": n}, "done",
              {"torque_out_mean": 22 + i + n / 4000}, {})
             for i, law in enumerate(["impact", "hunt_crossley", "flores"]) for n in (1000, 4000)]

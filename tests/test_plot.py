@@ -617,7 +617,8 @@ def test_real_database():
     r = run_cyclo("run", study, "--db", db, "-j", "2", timeout=600)
     if r.returncode != 0:
         raise Skip(f"cyclo run failed ({r.returncode}): {r.stderr.strip()[-200:]}")
-    first = sqlite3.connect(db).execute("SELECT job FROM timeseries LIMIT 1").fetchone()
+    first = sqlite3.connect(db).execute("SELECT j.hash FROM timeseries t JOIN jobs j ON "
+                                        "j.id = t.job LIMIT 1").fetchone()
     assert first, "the tiny study stored no time series"
     check_png(["sweep", "--db", db, "--study", "tiny", "--x", "profile.fd_step", "--y",
                "torque_out_p2p", "--by", "contact.damping"], "real_sweep.png")

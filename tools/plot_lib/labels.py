@@ -72,36 +72,14 @@ PARAMETERS = {
     "gearbox.backlash.offset": ("Offset modification dRp", "dRp", "m"),
 }
 
-# metric -> (name, unit)
-METRICS = {
-    "converged": ("Converged (1 = yes)", ""),
-    "convergence_time": ("Convergence time", "s"),
-    "speed_ratio": ("Speed ratio", ""),
-    "torque_out_mean": ("Output torque, mean", "N m"),
-    "torque_out_std": ("Output torque, standard deviation", "N m"),
-    "torque_out_min": ("Output torque, minimum", "N m"),
-    "torque_out_max": ("Output torque, maximum", "N m"),
-    "torque_out_p2p": ("Output torque, peak to peak", "N m"),
-    "torque_out_rms": ("Output torque, RMS", "N m"),
-    "torque_in_mean": ("Input torque, mean", "N m"),
-    "torque_in_std": ("Input torque, standard deviation", "N m"),
-    "torque_in_p2p": ("Input torque, peak to peak", "N m"),
-    "efficiency": ("Efficiency", ""),
-    "housing_moment_mean": ("Housing moment, mean", "N m"),
-    "energy_elastic_peak": ("Contact elastic energy, peak", "J"),
-    "energy_dissipated_peak": ("Dissipated energy per contact, peak", "J"),
-    "energy_balance_error": ("Energy balance error (share of input work)", ""),
-    "force_ext_peak": ("Force on the external sleeves, peak", "N"),
-    "force_int_peak": ("Force on the internal sleeves, peak", "N"),
-    "penetration_ext_peak": ("Penetration, external sleeves, peak", "m"),
-    "penetration_int_peak": ("Penetration, internal sleeves, peak", "m"),
-    "stiffness_min": ("Contact stiffness, minimum", STIFFNESS),
-    "stiffness_max": ("Contact stiffness, maximum", STIFFNESS),
-    "radius_bounded_share": ("Share of contacts with bounded R", ""),
-    "constraint_violation_max": ("Largest constraint violation", ""),
-    "steps": ("Steps", ""),
-    "rejected_steps": ("Rejected steps", ""),
-}
+# metric -> (label, unit): from the database's metric_definitions (the engine's metric
+# table, engine/metrics.cpp), registered when a database is opened.
+METRICS = {}
+
+
+def register_metrics(definitions):
+    """definitions: {name: (label, unit, meaning)}, as queries.metric_definitions gives."""
+    METRICS.update({name: (label, unit) for name, (label, unit, _) in definitions.items()})
 
 _PAIR = re.compile(r"(fn|penetration|stiffness|vn|elastic|dissipated)_w(\d)_(i?)(\d+)$")
 _SLEEVE = re.compile(r"force_(ext|int)_(\d+)$")

@@ -1,5 +1,5 @@
-"""Every query of the Python tools against the results database's tables (schema version 1,
-README "Schema (version 1)"), one function and one SQL text each, so that a new schema is
+"""Every query of the Python tools against the results database's tables (schema version 2,
+README "Schema"), one function and one SQL text each, so that a new schema is
 adapted here alone. Job results are read through the per-study views v_<study> (and the
 statistics views s_<study> of ensemble studies), whose columns do not change with the
 schema: those queries are built in the callers. The SQL texts are module constants because
@@ -8,41 +8,63 @@ import json
 
 STUDY_NAMES = "SELECT name FROM studies ORDER BY name"
 
-STUDY = """SELECT description, yaml_text, sets_json, case_text, swept_json, metrics_json,
-       created
+STUDY = """SELECT description, yaml_text, sets_json, case_text, swept_json, created
 FROM studies WHERE name = ?"""
+
+# The view's metric columns are the current definitions of the metrics (metric_definitions).
+METRIC_DEFINITIONS = """SELECT name, version, label, unit, meaning FROM metric_definitions
+ORDER BY name, version"""
 
 STATUS_COUNTS = """SELECT j.status, count(*) AS jobs, sum(j.wall_time) AS wall_total,
        avg(j.wall_time) AS wall_mean, max(j.wall_time) AS wall_max,
        min(j.started) AS first_started, max(j.finished) AS last_finished
 FROM study_jobs sj JOIN jobs j ON j.id = sj.job
-WHERE sj.study = ? GROUP BY j.status"""
+WHERE sj.study = (SELECT id FROM studies WHERE name = ?) GROUP BY j.status"""
 
-FAILURES = """SELECT sj.idx, sj.job, j.status, j.end_time, j.failure_reason
+FAILURES = """SELECT sj.idx, j.hash AS job, j.status, j.end_time, j.failure_reason
 FROM study_jobs sj JOIN jobs j ON j.id = sj.job
-WHERE sj.study = ? AND j.status IN ('diverged', 'failed') ORDER BY sj.idx"""
+WHERE sj.study = (SELECT id FROM studies WHERE name = ?)
+  AND j.status IN ('diverged', 'failed') ORDER BY sj.idx"""
 
 PROVENANCE = """SELECT p.git_commit, p.git_dirty, p.version, p.compiler, p.flags, p.build_type,
        p.eigen, p.sqlite, p.yaml_cpp, p.host, p.threads, count(*) AS jobs
-FROM study_jobs sj JOIN jobs j ON j.id = sj.job JOIN provenance p ON p.id = j.provenance_id
-WHERE sj.study = ? GROUP BY p.id ORDER BY jobs DESC, p.git_commit"""
+FROM study_jobs sj JOIN jobs j ON j.id = sj.job JOIN provenance p ON p.id = j.provenance
+WHERE sj.study = (SELECT id FROM studies WHERE name = ?)
+GROUP BY p.id ORDER BY jobs DESC, p.git_commit"""
 
-STUDY_JOB_METRIC = """SELECT sj.idx, sj.job, j.status,
-       (SELECT value FROM metrics m WHERE m.job = sj.job AND m.name = ?)
-FROM study_jobs sj JOIN jobs j ON j.id = sj.job WHERE sj.study = ? ORDER BY sj.idx"""
+STUDY_PARAMETERS = """SELECT j.hash, k.name, p.value
+FROM parameters p JOIN study_jobs sj ON sj.job = p.job JOIN jobs j ON j.id = p.job
+JOIN keys k ON k.id = p.key WHERE sj.study = (SELECT id FROM studies WHERE name = ?)"""
 
-STUDY_PARAMETERS = """SELECT p.job, p.key, p.value
-FROM parameters p JOIN study_jobs sj ON sj.job = p.job WHERE sj.study = ?"""
+JOBS_BY_PREFIX = """SELECT hash FROM jobs WHERE substr(hash, 1, length(?1)) = ?1
+ORDER BY hash LIMIT ?2"""
 
-JOBS_BY_PREFIX = "SELECT id FROM jobs WHERE id LIKE ? || '%' ORDER BY id LIMIT ?"
+# A job's resolved case: its study's base case with the job's difference applied.
+JOB = """SELECT j.status, json_patch(coalesce(c.case_json, '{}'), j.case_diff)
+FROM jobs j LEFT JOIN cases c ON c.id = j.base WHERE j.hash = ?"""
 
-JOB = "SELECT status, case_json FROM jobs WHERE id = ?"
+JOB_SERIES = """SELECT t.columns_json, t.data FROM timeseries t JOIN jobs j ON j.id = t.job
+WHERE j.hash = ?"""
 
-JOB_SERIES = "SELECT columns_json, data FROM timeseries WHERE job = ?"
-
-JOB_PARAMETERS = "SELECT key, value FROM parameters WHERE job = ?"
+JOB_PARAMETERS = """SELECT k.name, p.value FROM parameters p JOIN keys k ON k.id = p.key
+JOIN jobs j ON j.id = p.job WHERE j.hash = ?"""
 
 RELATION = "SELECT type FROM sqlite_master WHERE name = ? AND type IN ('table', 'view')"
+
+
+def quote_identifier(name):
+    return '"' + name.replace('"', '""') + '"'
+
+
+def view_columns(con, view):
+    return [r[1] for r in con.execute(f"PRAGMA table_info({quote_identifier(view)})")]
+
+
+def metric_definitions(con):
+    """{name: (label, unit, meaning)} of the newest definition of every metric the database
+    records."""
+    return {name: (label, unit, meaning)
+            for name, _version, label, unit, meaning in con.execute(METRIC_DEFINITIONS)}
 
 
 def study_names(con):
@@ -55,10 +77,13 @@ def study(con, name):
     row = con.execute(STUDY, (name,)).fetchone()
     if row is None:
         return None
-    keys = ("description", "yaml_text", "sets_json", "case_text", "swept", "metrics", "created")
+    keys = ("description", "yaml_text", "sets_json", "case_text", "swept", "created")
     out = dict(zip(keys, row))
-    out["swept"], out["metrics"] = json.loads(out["swept"]), json.loads(out["metrics"])
+    out["swept"] = json.loads(out["swept"])
     out["sets"] = json.loads(out.pop("sets_json") or "[]")
+    # The metrics are the view's columns that are metrics.
+    known = metric_definitions(con)
+    out["metrics"] = [c for c in view_columns(con, "v_" + name) if c in known]
     return out
 
 
@@ -80,9 +105,14 @@ def provenance(con, name):
     return [dict(zip(columns, row)) for row in cur]
 
 
+def study_job_metric_sql(name, metric):
+    return (f"SELECT idx, job, status, {quote_identifier(metric)} FROM "
+            f"{quote_identifier('v_' + name)} ORDER BY idx")
+
+
 def study_job_metric(con, name, metric):
     """(idx, job, status, value of metric) of every job of a study."""
-    return con.execute(STUDY_JOB_METRIC, (metric, name)).fetchall()
+    return con.execute(study_job_metric_sql(name, metric)).fetchall()
 
 
 def study_parameters(con, name):
@@ -95,7 +125,7 @@ def jobs_by_prefix(con, prefix, limit):
 
 
 def job(con, job_id):
-    """(status, case_json) of a job."""
+    """(status, case JSON) of a job."""
     return con.execute(JOB, (job_id,)).fetchone()
 
 

@@ -12,11 +12,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import queries
+from . import labels, queries
 from .labels import compress_names
 
 APPLICATION_ID = 0x6379636C  # "cycl", kApplicationId in db/results.cpp
-SCHEMA_VERSION = 1  # kSchemaVersion in db/results.h
+SCHEMA_VERSION = 2  # kSchemaVersion in db/results.h
 FINISHED = ("done", "diverged", "failed")
 
 
@@ -106,9 +106,13 @@ class Database:
         if app != APPLICATION_ID:
             raise PlotError(f"{path}: a SQLite database, but not a cyclo results database "
                             f"(application_id {app})")
+        if version == 1:
+            raise PlotError(f"{path}: a results database of schema version 1 (cyclo 0.1.0); "
+                            f"upgrade it once with `cyclo migrate {path}`")
         if version != SCHEMA_VERSION:
             raise PlotError(f"{path}: results schema version {version}, but tools/plot reads "
                             f"version {SCHEMA_VERSION}")
+        labels.register_metrics(queries.metric_definitions(self.con))
 
     def _scalar(self, sql, args=()):
         row = self.con.execute(sql, args).fetchone()
