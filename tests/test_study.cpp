@@ -5,8 +5,10 @@
 #include <filesystem>
 #include <fmt/format.h>
 #include <fstream>
+#include <map>
 #include <set>
 
+#include "runner/case_file.h"
 #include "runner/errors.h"
 #include "runner/study.h"
 #include "tests/command.h"
@@ -513,4 +515,43 @@ TEST_F(StudyFile, SweepNumbersBeyondADoubleAreRefusedWithTheirPlace) {
       << e;
   e = error("  - list: [{solver.dt: 1e400}]\n");
   EXPECT_NE(e.find("study.yaml:4:24: solver.dt: expected a number " + range), std::string::npos) << e;
+}
+
+// A job keeps its id when cyclo gains case keys (left out of the identity at their
+// default) and across the schema change: the ids of the schema-1 fixture and of the nightly
+// study, as cyclo 0.1.0 named them, are what this cyclo computes. A job using a value whose
+// meaning changed since is listed here with the reason, and must get a new id.
+TEST(JobIdentity, IdsOfCycloZeroOneStay) {
+  const fs::path src(CYCLO_SOURCE_DIR);
+  auto ids_of = [](const Study& s) {
+    std::map<long long, std::string> out;
+    JobSequence seq(s);
+    Job job;
+    while (seq.next(job)) out[job.index] = job_hash(job.value);
+    return out;
+  };
+  // The fixture: every id.
+  std::set<std::string> fixture;
+  for (const auto& [index, id] : ids_of(load_study((src / "tests/fixtures/schema1/study.yaml").string())))
+    fixture.insert(id);
+  std::set<std::string> stored;
+  std::ifstream ids(src / "tests/fixtures/schema1/job_ids.txt");
+  for (std::string line; std::getline(ids, line);) stored.insert(line);
+  EXPECT_EQ(fixture, stored);
+  // The nightly study: by index, but for the jobs whose meaning changed.
+  const std::map<long long, std::string> changed_meaning = {};
+  const auto now = ids_of(load_study((src / "studies/nightly/nightly.yaml").string()));
+  std::ifstream nightly(src / "tests/fixtures/nightly_job_ids.csv");
+  int compared = 0;
+  for (std::string line; std::getline(nightly, line);) {
+    const long long index = std::stoll(line.substr(0, line.find(',')));
+    const std::string id = line.substr(line.find(',') + 1);
+    ASSERT_TRUE(now.count(index)) << index;
+    if (changed_meaning.count(index))
+      EXPECT_NE(now.at(index), id) << index << ": " << changed_meaning.at(index);
+    else
+      EXPECT_EQ(now.at(index), id) << "nightly job " << index;
+    ++compared;
+  }
+  EXPECT_EQ(compared, 17);
 }
