@@ -1,5 +1,7 @@
 #include "db/sqlite.h"
 
+#include "db/fault_vfs.h"
+
 #include <fmt/format.h>
 #include <limits.h>
 #include <unistd.h>
@@ -77,6 +79,7 @@ bool directory_writable(const std::string& path) {
 }
 
 Connection::Connection(const std::string& path, Open mode) : path_(path) {
+  install_fault_vfs_if_asked();
   int flags = mode == Open::read_only ? SQLITE_OPEN_READONLY
               : mode == Open::read_write ? SQLITE_OPEN_READWRITE
                                          : SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE;

@@ -17,6 +17,11 @@ struct Error : std::runtime_error {
   int code;  // SQLite's extended result code, 0 when the error is cyclo's own
 };
 
+// A failure of the storage (a full disk, an I/O error), not of the input.
+inline bool is_storage_error(int code) {
+  return (code & 0xff) == SQLITE_FULL || (code & 0xff) == SQLITE_IOERR;
+}
+
 // memory: a new private database in memory, its path only a label.
 enum class Open { read_only, read_write, create, memory };
 

@@ -98,7 +98,9 @@ int run_run(RunArgs& a) {
     InterruptHandlers handlers;
     r = run_study(s, *db, o, g_stop);
   } catch (const sql::Error& e) {
-    throw InputError(e.what());
+    if (!sql::is_storage_error(e.code)) throw InputError(e.what());
+    spdlog::error("storage error: {}", e.what());  // e.g. a full disk as the file is made
+    return kExitStorage;
   }
   const PlanCounts& p = r.plan;
   const std::string where = o.shards > 1 ? fmt::format(" (shard {}/{})", o.shard, o.shards) : "";
@@ -129,7 +131,7 @@ int run_run(RunArgs& a) {
   if (r.unlinked)
     spdlog::warn("study {}: {} links beyond its {} jobs removed (their results are kept)", s.name,
                  r.unlinked, p.jobs);
-  if (p.to_run == 0) {
+  if (p.to_run == 0 && !r.storage_error) {
     fmt::print("; nothing to run ({})\n", db_path);
     return p.failed_before ? kExitFailedJobs : kExitOk;
   }

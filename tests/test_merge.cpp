@@ -224,6 +224,10 @@ TEST(Merge, ADifferentStudyDefinitionIsRefusedWithNothingWritten) {
   EXPECT_FALSE(merge_databases(fresh, {dir.file("a.db"), dir.file("changed.db")}, Prefer::none, kTwo)
                    .refusals.empty());
   EXPECT_FALSE(fs::exists(fresh));
+  // Nor its temporary: a refused merge never made (nor removed) a file of that name, so a
+  // database another process creates there meanwhile is safe.
+  for (const auto& f : fs::directory_iterator(dir.file("")))
+    EXPECT_FALSE(f.path().filename().string().starts_with(".cyclo-merge-")) << f.path();
 }
 
 TEST(Merge, DifferentStudiesAndSharedJobsCombine) {
