@@ -187,7 +187,7 @@ std::string nearest_name(std::string_view name, std::span<const std::string> nam
   return best;
 }
 
-std::vector<std::string> case_keys() {
+const std::vector<std::string>& case_keys() {
   static const std::vector<std::string> keys = [] {
     std::vector<std::string> k;
     Case c;
@@ -393,46 +393,55 @@ Case load_case(const std::string& path, std::span<const std::string> sets) {
 
 namespace {
 
-// A key of the canonical JSON: its dotted name split into the objects it nests in.
-std::vector<std::string> key_parts(std::string_view key) {
-  std::vector<std::string> parts;
-  for (size_t start = 0;;) {
-    const size_t dot = key.find('.', start);
-    parts.emplace_back(key.substr(start, dot - start));
-    if (dot == std::string_view::npos) return parts;
-    start = dot + 1;
-  }
+// The keys of the canonical JSON: each dotted name split into the objects it nests in, in
+// for_each_key order (made once: the parts' addresses stay).
+const std::vector<std::vector<std::string>>& key_parts() {
+  static const std::vector<std::vector<std::string>> table = [] {
+    std::vector<std::vector<std::string>> out;
+    for (const std::string& key : case_keys()) {
+      std::vector<std::string>& parts = out.emplace_back();
+      for (size_t start = 0;;) {
+        const size_t dot = key.find('.', start);
+        parts.push_back(key.substr(start, dot - start));
+        if (dot == std::string::npos) break;
+        start = dot + 1;
+      }
+    }
+    return out;
+  }();
+  return table;
 }
 
 // Nested JSON of (parts, value text) entries in for_each_key order: keys come grouped by
 // section, so nesting is a matter of opening and closing objects where the prefix changes.
 class NestedJson {
  public:
+  // Writes into `out`, whose capacity a caller may keep from one case to the next.
+  explicit NestedJson(std::string& out) : out_(out) { out_ = "{"; }
+  // parts: of key_parts(), which outlive this.
   void add(const std::vector<std::string>& parts, std::string_view value) {
     size_t common = 0;
-    while (common < open_.size() && common + 1 < parts.size() && open_[common] == parts[common])
+    while (common < open_.size() && common + 1 < parts.size() && *open_[common] == parts[common])
       ++common;
     while (open_.size() > common) out_ += '}', open_.pop_back();
     for (size_t i = common; i + 1 < parts.size(); ++i) {
       if (!first_) out_ += ',';
       out_ += '"', out_ += parts[i], out_ += "\":{";
-      open_.push_back(parts[i]);
+      open_.push_back(&parts[i]);
       first_ = true;
     }
     if (!first_) out_ += ',';
     out_ += '"', out_ += parts.back(), out_ += "\":", out_ += value;
     first_ = false;
   }
-  std::string& finish() {
+  void finish() {
     while (!open_.empty()) out_ += '}', open_.pop_back();
     out_ += '}';
-    return out_;
   }
-  void clear() { out_ = "{", open_.clear(), first_ = true; }
 
  private:
-  std::string out_ = "{";
-  std::vector<std::string> open_;
+  std::string& out_;
+  std::vector<const std::string*> open_;
   bool first_ = true;
 };
 
@@ -456,50 +465,101 @@ std::string meaning_tags(const Case&) { return ""; }
 }  // namespace
 
 std::string case_json(const Case& c, bool identity) {
-  NestedJson out;
+  std::string text;
+  NestedJson out(text);
+  size_t k = 0;
   for_each_key(c, [&](std::string_view key, const auto& member) {
+    const auto& parts = key_parts()[k++];
     if (identity && left_out(key, member)) return;
-    out.add(key_parts(key), value_json(member));
+    out.add(parts, value_json(member));
   });
-  return out.finish();
+  out.finish();
+  return text;
 }
 
 std::string job_hash(const Case& c) { return job_hash(c, case_json(c, true)); }
 
 std::string job_hash(const Case& c, std::string_view identity_json) {
-  return sha256_hex(fmt::format("cyclo-case-v{}\n{}{}", kIdentityFormat, identity_json, meaning_tags(c)));
+  Sha256 h;
+  h.update(fmt::format("cyclo-case-v{}\n", kIdentityFormat));
+  h.update(identity_json);
+  h.update(meaning_tags(c));
+  return h.hex();
 }
 
-CaseJsonWriter::CaseJsonWriter(const Case& base) {
+CaseJsonWriter::CaseJsonWriter(const Case& base, const std::vector<int>& swept) {
+  NestedJson id(base_json_);
   int k = 0;
   for_each_key(base, [&](std::string_view key, const auto& member) {
-    keys_.push_back({key_parts(key), key_value(base, k++), value_json(member), sizeof member,
-                     is_output_key(key), is_later_key(key)});
+    Key entry{&key_parts()[static_cast<size_t>(k)], key_value(base, k), value_json(member),
+              sizeof member, is_output_key(key), is_later_key(key), false};
+    ++k;
+    if (!left_out(key, member)) {
+      id.add(*entry.parts, entry.base_text);
+      entry.in_base = true;
+      entry.end = base_json_.size();
+      entry.begin = entry.end - entry.base_text.size();
+    }
+    keys_.push_back(std::move(entry));
   });
-  base_json_ = case_json(base, true);
+  id.finish();
+  shared_ = swept.empty() ? 0 : base_json_.size();
+  for (int key : swept) {
+    const Key& entry = keys_[static_cast<size_t>(key)];
+    shared_ = std::min(shared_, entry.in_base ? entry.begin : 0);
+  }
+  prefix_.update(fmt::format("cyclo-case-v{}\n", kIdentityFormat));
+  prefix_.update(std::string_view(base_json_).substr(0, shared_));
 }
 
-void CaseJsonWriter::write(const Case& c, std::string& identity, std::string& diff) {
-  NestedJson id, changed;
-  size_t k = 0;
+void CaseJsonWriter::write(const Case& c, std::string& identity, std::string& diff) const {
+  NestedJson changed(diff);
+  // The identity is the base's text with the values that differ written in, unless the
+  // case has another set of keys than the base (a later key at its default in one of them).
+  identity.clear();
+  size_t copied = 0, k = 0;
+  bool same_keys = true;
+  for_each_key(c, [&](std::string_view key, const auto& member) {
+    const Key& entry = keys_[k++];
+    if (entry.output || !same_keys) return;
+    if (std::memcmp(entry.base.bytes.data(), &member, entry.size) == 0) return;
+    const std::string text = value_json(member);
+    changed.add(*entry.parts, text);
+    if (!entry.in_base || left_out(key, member)) {
+      same_keys = false;
+      return;
+    }
+    identity.append(base_json_, copied, entry.begin - copied);
+    identity += text;
+    copied = entry.end;
+  });
+  if (same_keys) {
+    identity.append(base_json_, copied, std::string::npos);
+    changed.finish();
+    return;
+  }
+  // Another set of keys: written out in full.
+  NestedJson id(identity), full(diff);
+  k = 0;
   for_each_key(c, [&](std::string_view key, const auto& member) {
     const Key& entry = keys_[k++];
     if (entry.output) return;
     const bool same = std::memcmp(entry.base.bytes.data(), &member, entry.size) == 0;
-    if (entry.later && left_out(key, member)) {
-      if (!same) changed.add(entry.parts, value_json(member));
-      return;
-    }
-    if (same) {
-      id.add(entry.parts, entry.base_text);
-    } else {
-      const std::string text = value_json(member);
-      id.add(entry.parts, text);
-      changed.add(entry.parts, text);
-    }
+    const std::string text = same ? entry.base_text : value_json(member);
+    if (!same) full.add(*entry.parts, text);
+    if (!left_out(key, member)) id.add(*entry.parts, text);
   });
-  identity = std::move(id.finish());
-  diff = std::move(changed.finish());
+  id.finish();
+  full.finish();
+}
+
+std::string CaseJsonWriter::job_hash(const Case& c, const std::string& identity) const {
+  // A case that differs before the first swept key (a key the study was not told of).
+  if (identity.compare(0, shared_, base_json_, 0, shared_) != 0) return cyclo::job_hash(c, identity);
+  Sha256 h = prefix_;
+  h.update(std::string_view(identity).substr(shared_));
+  h.update(meaning_tags(c));
+  return h.hex();
 }
 
 Case parse_case_diff(const std::string& base_json, const std::string& diff_json,
@@ -508,6 +568,15 @@ Case parse_case_diff(const std::string& base_json, const std::string& diff_json,
   if (!base_json.empty()) b.apply_text(base_json, label + " (its base case)");
   b.apply_text(diff_json, label);
   return b.check();
+}
+
+std::string key_json(const Case& c, int k) {
+  std::string out;
+  int i = 0;
+  for_each_key(c, [&](std::string_view, const auto& member) {
+    if (i++ == k) out = value_json(member);
+  });
+  return out;
 }
 
 std::string key_json(const Case& c, std::string_view key) {

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "engine/case.h"
+#include "engine/sha256.h"
 
 namespace YAML {
 class Node;
@@ -97,7 +98,7 @@ Case parse_case(const std::string& text, const std::string& label);
 std::string read_file(const std::string& path, std::string_view what = "a file");
 
 // Every case key, in the order of for_each_key.
-std::vector<std::string> case_keys();
+const std::vector<std::string>& case_keys();
 bool is_case_key(std::string_view key);
 // True for a section of keys ("profile", "gearbox.backlash").
 bool is_case_section(std::string_view name);
@@ -122,6 +123,8 @@ Case parse_case_diff(const std::string& base_json, const std::string& diff_json,
                      const std::string& label);
 // The value of one key as JSON text ("0.0028", "\"fd\"", "null", "[0.25,0.5]").
 std::string key_json(const Case& c, std::string_view key);
+// The same by the key's index in for_each_key order.
+std::string key_json(const Case& c, int k);
 
 }  // namespace cyclo
 
@@ -152,21 +155,29 @@ std::pair<uint64_t, uint64_t> case_fingerprint(const Case& c);
 // differs are written again.
 class CaseJsonWriter {
  public:
-  explicit CaseJsonWriter(const Case& base);
+  // `swept`: the keys (their for_each_key indices) in which cases will differ from `base`.
+  CaseJsonWriter(const Case& base, const std::vector<int>& swept = {});
   const std::string& base_identity() const { return base_json_; }
   // case_json(c, true) and the nested JSON object of the identity keys whose values differ
-  // from the base's ("{}" for the base itself).
-  void write(const Case& c, std::string& identity, std::string& diff);
+  // from the base's ("{}" for the base itself). Thread-safe.
+  void write(const Case& c, std::string& identity, std::string& diff) const;
+  // job_hash(c, identity): the hash of the text before the first swept key, the same for
+  // every case, is computed once. Thread-safe.
+  std::string job_hash(const Case& c, const std::string& identity) const;
 
  private:
   struct Key {
-    std::vector<std::string> parts;  // of the dotted name
+    const std::vector<std::string>* parts;  // of the dotted name
     KeyValue base;                   // the base's bytes
     std::string base_text;           // and JSON text
     size_t size;                     // of the member
     bool output, later;
+    bool in_base;                    // in the base's identity text
+    size_t begin = 0, end = 0;       // of its value there
   };
   std::vector<Key> keys_;
   std::string base_json_;
+  size_t shared_ = 0;  // bytes of the base's text before the first swept key's value
+  Sha256 prefix_;      // the hash state after the format line and those bytes
 };
 }  // namespace cyclo

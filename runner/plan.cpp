@@ -77,34 +77,41 @@ Decision decide(const JobState& stored, const PlanOptions& o,
 }
 
 Plan::Plan(const Study& study, const PlanOptions& options)
-    : study_(study), options_(options), sequence_(study), writer_(study.base) {}
+    : study_(study), options_(options), sequence_(study), writer_(study.base, study.swept) {}
 
 bool Plan::next(size_t batch, const Linker& link, std::vector<PlannedJob>& out) {
   if (done_) return false;
-  std::vector<JobLink> links;
-  std::vector<PlannedJob> jobs;
-  std::vector<Case> cases;
+  // The walk is sequential (repeats are found in order); the jobs' texts and ids are not.
+  std::vector<Job> walked;
+  walked.reserve(batch);
   Job job;
-  std::string identity;
-  while (links.size() < batch) {
+  while (walked.size() < batch) {
     if (!sequence_.next(job)) {
       done_ = true;
       break;
     }
     if (job.index % options_.shards != options_.shard) continue;
-    JobLink& l = links.emplace_back();
-    l.index = job.index;
-    writer_.write(job.value, identity, l.case_diff);
-    l.id = job_hash(job.value, identity);
-    l.parameters = job_parameters(study_, job.value);
-    jobs.push_back({job.index, l.id, job.block, job.local, 0, {}});
-    cases.push_back(job.value);
+    walked.push_back(job);
+  }
+  const long n = static_cast<long>(walked.size());
+  std::vector<JobLink> links(walked.size());
+  std::vector<PlannedJob> jobs(walked.size());
+#pragma omp parallel for schedule(static) num_threads(2) if (n >= 1024)
+  for (long i = 0; i < n; ++i) {
+    thread_local std::string identity;
+    const Job& w = walked[static_cast<size_t>(i)];
+    JobLink& l = links[static_cast<size_t>(i)];
+    l.index = w.index;
+    writer_.write(w.value, identity, l.case_diff);
+    l.id = writer_.job_hash(w.value, identity);
+    l.parameters = job_parameters(study_, w.value);
+    jobs[static_cast<size_t>(i)] = {w.index, l.id, w.block, w.local, 0, {}};
   }
   counts_.repeats = sequence_.repeats();
   if (links.empty()) return !done_;
   const std::vector<JobState> states = link(links);
   for (size_t i = 0; i < jobs.size(); ++i) {
-    const Decision d = decide(states[i], options_, recorded_channels(cases[i]));
+    const Decision d = decide(states[i], options_, recorded_channels(walked[i].value));
     ++counts_.jobs;
     counts_.already += d.result && !(d.replaces_result);
     counts_.stale += d.stale;

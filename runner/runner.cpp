@@ -148,7 +148,8 @@ long long validate_all(const Study& study) {
 RunSummary run_study(const Study& study, ResultsDb& db, const RunOptions& options,
                      std::atomic<bool>& stop) {
   RunSummary sum;
-  const long long unique = validate_all(study);
+  // A dry run validates as it walks (it runs nothing); a run, before its first job.
+  const long long unique = options.dry_run ? 0 : validate_all(study);
   PlanOptions po;
   po.retry_failed = options.retry_failed;
   po.rerun_stale = options.rerun_stale;

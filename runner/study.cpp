@@ -782,7 +782,7 @@ Case JobSequence::job_at(int block, long long local) const {
 
 std::vector<std::pair<std::string, std::string>> job_parameters(const Study& s, const Case& c) {
   std::vector<std::pair<std::string, std::string>> out;
-  for (const auto& name : s.swept_names()) out.emplace_back(name, key_json(c, name));
+  for (int k : s.swept) out.emplace_back(case_keys()[static_cast<size_t>(k)], key_json(c, k));
   return out;
 }
 
