@@ -141,8 +141,8 @@ struct ResultsDb::Impl {
   sql::Connection db;
   Schema schema{db};
   Holder self;
-  std::optional<sql::Statement> state_q, insert_job_q, param_q, link_q, link_get_q;
-  std::unordered_map<std::string, long long> key_ids;
+  std::optional<sql::Statement> state_q, insert_job_q, link_get_q;
+  std::map<size_t, sql::Statement> link_qs;  // by the number of swept values
   std::unordered_map<std::string, long long> provenance_ids;  // by fingerprint
   std::string base_json;                                      // of base_id
   long long base_id = -1;
@@ -172,15 +172,6 @@ struct ResultsDb::Impl {
     return *state_q;
   }
 
-  long long key_id(const std::string& name) {
-    auto it = key_ids.find(name);
-    if (it != key_ids.end()) return it->second;
-    db.prepare("INSERT OR IGNORE INTO keys (name) VALUES (?)").bind(1, name).run();
-    auto q = db.prepare("SELECT id FROM keys WHERE name = ?");
-    q.bind(1, name).step();
-    return key_ids[name] = q.integer(0);
-  }
-
   long long case_id(const std::string& json) {
     if (json == base_json && base_id >= 0) return base_id;
     db.prepare("INSERT OR IGNORE INTO cases (case_json) VALUES (?)").bind(1, json).run();
@@ -204,6 +195,36 @@ struct ResultsDb::Impl {
     auto q = db.prepare("SELECT id FROM provenance WHERE fingerprint = ?");
     q.bind(1, fp).step();
     return provenance_ids[fp] = q.integer(0);
+  }
+
+  // A study's link at `idx` to `job` with its swept values (JSON texts, in the order of the
+  // study's swept keys): a number binds exactly, any other value through SQLite ("rk4" ->
+  // rk4, null -> NULL).
+  void write_link(long long study, long long idx, long long job,
+                  const std::vector<std::string>& values) {
+    schema.ensure_swept_columns(values.size());
+    auto it = link_qs.find(values.size());
+    if (it == link_qs.end()) {
+      std::string columns = "study, idx, job", marks = "?1, ?2, ?3", update = "job = excluded.job";
+      for (size_t k = 0; k < values.size(); ++k) {
+        columns += fmt::format(", p{}", k);
+        marks += fmt::format(", coalesce(?{}, json_extract(?{}, '$'))", 4 + 2 * k, 5 + 2 * k);
+        update += fmt::format(", p{0} = excluded.p{0}", k);
+      }
+      it = link_qs
+               .emplace(values.size(),
+                        db.prepare(fmt::format("INSERT INTO study_jobs ({}) VALUES ({}) ON "
+                                               "CONFLICT (study, idx) DO UPDATE SET {}",
+                                               columns, marks, update)))
+               .first;
+    }
+    sql::Statement& q = it->second;
+    q.bind(1, study).bind(2, idx).bind(3, job);
+    for (size_t k = 0; k < values.size(); ++k) {
+      bind_json_number(q, static_cast<int>(4 + 2 * k), values[k]);
+      q.bind(static_cast<int>(5 + 2 * k), values[k]);
+    }
+    q.run();
   }
 
   long long study_id(const std::string& name) {
@@ -346,7 +367,6 @@ long long ResultsDb::put_study(const StudyRecord& s, bool replace) {
     q.bind_null(8);
   q.bind(9, utc_text()).run();
   const long long id = im.study_id(s.name);
-  for (const auto& key : s.swept) im.key_id(key);
   im.schema.refresh_view(id);
   t.commit();
   return id;
@@ -362,16 +382,9 @@ std::vector<JobState> ResultsDb::link_jobs(long long study, const std::vector<Jo
     im.insert_job_q.emplace(db.prepare(
         "INSERT INTO jobs (hash, base, case_diff, status) VALUES (?, ?, ?, 'pending') "
         "ON CONFLICT (hash) DO NOTHING"));
-    // A number binds exactly; any other JSON value through SQLite ("rk4" -> rk4, null -> NULL).
-    im.param_q.emplace(db.prepare(
-        "INSERT OR IGNORE INTO parameters VALUES (?1, ?2, coalesce(?3, json_extract(?4, '$')))"));
     im.link_get_q.emplace(db.prepare("SELECT job FROM study_jobs WHERE study = ? AND idx = ?"));
-    im.link_q.emplace(db.prepare(
-        "INSERT INTO study_jobs VALUES (?1, ?2, ?3) ON CONFLICT (study, idx) DO UPDATE SET job "
-        "= excluded.job"));
   }
-  sql::Statement &insert = *im.insert_job_q, &param = *im.param_q, &get = *im.link_get_q,
-                 &link = *im.link_q, &state = im.state_query();
+  sql::Statement &insert = *im.insert_job_q, &get = *im.link_get_q, &state = im.state_query();
   std::vector<JobState> out;
   out.reserve(jobs.size());
   for (const JobLink& j : jobs) {
@@ -381,15 +394,13 @@ std::vector<JobState> ResultsDb::link_jobs(long long study, const std::vector<Jo
     const long long job = state.integer(0);
     out.push_back(im.read_state(state, 1));
     state.reset();
-    for (const auto& [key, json] : j.parameters) {
-      bind_json_number(param, 3, json);
-      param.bind(1, job).bind(2, im.key_id(key)).bind(4, json).run();
-    }
     get.bind(1, study).bind(2, j.index);
     const bool moved = get.step() && get.integer(0) != job;
     get.reset();
     if (moved && relinked) ++*relinked;
-    link.bind(1, study).bind(2, j.index).bind(3, job).run();
+    std::vector<std::string> values;
+    for (const auto& [key, json] : j.parameters) values.push_back(json);
+    im.write_link(study, j.index, job, values);
   }
   t.commit();
   return out;
@@ -580,7 +591,7 @@ std::optional<JobRecord> ResultsDb::read_job(const std::string& id) {
   }
   q.reset();
   if (set >= 0) {
-    auto m = db.prepare("SELECT * FROM metrics WHERE job = ?");
+    auto m = db.prepare("SELECT * FROM jobs WHERE id = ?");
     m.bind(1, job);
     const bool row = m.step();
     std::map<std::string, int> column_of;
@@ -595,21 +606,6 @@ std::optional<JobRecord> ResultsDb::read_job(const std::string& id) {
       d.reset();
     }
   }
-  auto p = db.prepare(
-      "SELECT k.name, p.value, typeof(p.value) FROM parameters p JOIN keys k ON k.id = p.key "
-      "WHERE p.job = ? ORDER BY k.name");
-  p.bind(1, job);
-  while (p.step()) {
-    // Back to the JSON text link_jobs takes; a REAL in shortest round-trip form is exact.
-    std::string json;
-    switch (p.type(1)) {
-      case SQLITE_NULL: json = "null"; break;
-      case SQLITE_INTEGER: json = std::to_string(p.integer(1)); break;
-      case SQLITE_FLOAT: json = fmt::format("{}", p.real(1)); break;
-      default: json = json_quote(p.text(1)); break;
-    }
-    rec.parameters.emplace_back(p.text(0), json);
-  }
   return rec;
 }
 
@@ -621,11 +617,26 @@ std::vector<std::string> ResultsDb::job_ids() {
 }
 
 std::vector<LinkRecord> ResultsDb::links() {
-  auto q = impl_->db.prepare(
-      "SELECT s.name, sj.idx, j.hash FROM study_jobs sj JOIN studies s ON s.id = sj.study JOIN "
-      "jobs j ON j.id = sj.job ORDER BY s.name, sj.idx");
+  std::string values;
+  for (size_t k = 0; k < impl_->schema.swept_columns(); ++k) values += fmt::format(", sj.p{}", k);
+  auto q = impl_->db.prepare(fmt::format(
+      "SELECT s.name, sj.idx, j.hash, json_array_length(s.swept_json){} FROM study_jobs sj JOIN "
+      "studies s ON s.id = sj.study JOIN jobs j ON j.id = sj.job ORDER BY s.name, sj.idx",
+      values));
   std::vector<LinkRecord> out;
-  while (q.step()) out.push_back({q.text(0), q.integer(1), q.text(2)});
+  while (q.step()) {
+    LinkRecord& l = out.emplace_back(LinkRecord{q.text(0), q.integer(1), q.text(2), {}});
+    // Back to the JSON texts link_jobs takes; a REAL in shortest round-trip form is exact.
+    for (int k = 0; k < q.integer(3); ++k) {
+      const int c = 4 + k;
+      switch (q.type(c)) {
+        case SQLITE_NULL: l.values.push_back("null"); break;
+        case SQLITE_INTEGER: l.values.push_back(std::to_string(q.integer(c))); break;
+        case SQLITE_FLOAT: l.values.push_back(fmt::format("{}", q.real(c))); break;
+        default: l.values.push_back(json_quote(q.text(c))); break;
+      }
+    }
+  }
   return out;
 }
 
@@ -653,12 +664,6 @@ void ResultsDb::write_job(const JobRecord& rec) {
                            q.text(2) == rec.result.series_fingerprint &&
                            q.text(3) == rec.fingerprint.name;
   q.reset();
-  auto param = db.prepare(
-      "INSERT OR IGNORE INTO parameters VALUES (?1, ?2, coalesce(?3, json_extract(?4, '$')))");
-  for (const auto& [key, json] : rec.parameters) {
-    bind_json_number(param, 3, json);
-    param.bind(1, job).bind(2, im.key_id(key)).bind(4, json).run();
-  }
   const JobResult& r = rec.result;
   if (r.status != JobStatus::pending && !same_result) {
     std::vector<long long> ids;
@@ -693,14 +698,10 @@ void ResultsDb::write_job(const JobRecord& rec) {
 }
 
 void ResultsDb::write_link(const LinkRecord& l) {
-  impl_->db.prepare(
-          "INSERT INTO study_jobs SELECT s.id, ?2, j.id FROM studies s, jobs j WHERE s.name = "
-          "?1 COLLATE BINARY AND j.hash = ?3 ON CONFLICT (study, idx) DO UPDATE SET job = "
-          "excluded.job")
-      .bind(1, l.study)
-      .bind(2, l.index)
-      .bind(3, l.job)
-      .run();
+  auto q = impl_->db.prepare("SELECT id FROM jobs WHERE hash = ?");
+  q.bind(1, l.job);
+  if (!q.step()) throw sql::Error(fmt::format("{}: job {} is not in the database", impl_->path, l.job));
+  impl_->write_link(impl_->study_id(l.study), l.index, q.integer(0), l.values);
 }
 
 // ---- reading ------------------------------------------------------------------------------
@@ -765,12 +766,12 @@ Outcomes ResultsDb::outcomes(const std::string& study) {
   auto q = c.prepare(
       "SELECT j.hash, j.status, coalesce(j.series_fingerprint, ''), coalesce(f.name, ''), "
       "coalesce(b.case_json, ''), j.case_diff, (SELECT min(idx) FROM study_jobs WHERE job = j.id), "
-      "j.metric_set, m.* FROM jobs j LEFT JOIN series_fingerprints f ON f.id = j.fingerprint "
-      "LEFT JOIN cases b ON b.id = j.base LEFT JOIN metrics m ON m.job = j.id "
+      "j.metric_set, j.* FROM jobs j LEFT JOIN series_fingerprints f ON f.id = j.fingerprint "
+      "LEFT JOIN cases b ON b.id = j.base "
       "WHERE j.status IN ('done', 'diverged') AND (?1 < 0 OR j.id IN (SELECT job FROM "
       "study_jobs WHERE study = ?1))");
   q.bind(1, study_id);
-  constexpr int kFirstMetric = 9;  // after m.job
+  constexpr int kFirstMetric = 8;  // j.*
   std::map<std::string, int> column_of;
   for (int col = kFirstMetric; col < q.columns(); ++col) column_of[q.column_name(col)] = col;
   Outcomes out;

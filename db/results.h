@@ -6,14 +6,14 @@
 //   jobs(id INTEGER PK, hash UNIQUE = the job id (64 hex), base -> cases, case_diff, status,
 //        failure_reason, end_time, started, finished, wall_time, thread, series_fingerprint,
 //        fingerprint -> series_fingerprints, metric_set -> metric_sets, series_refused,
-//        provenance -> provenance)
-//   metrics(job PK -> jobs, one REAL column per metric definition)     -- one wide row per job
+//        provenance -> provenance, revision, then one REAL column m_<name> per metric
+//        definition)                                                  -- one wide row per job
 //   metric_definitions(id, name, version, column_name, label, unit, meaning)
 //   metric_sets(id, definitions)              -- the definitions a job's metrics come from
 //   cases(id, case_json)                      -- a study's resolved base case
 //   studies(id, name UNIQUE NOCASE, description, yaml_text, sets_json, case_text,
 //           definition_sha256, swept_json, base -> cases, created)
-//   study_jobs(study, idx, job; PK (study, idx)), keys(id, name), parameters(job, key, value)
+//   study_jobs(study, idx, job, p0..p15; PK (study, idx))  -- p_k: the value of swept key k
 //   timeseries(job PK, every, columns_json, data)   -- decimated rows, BLOB of f64
 //   claims(job PK, host, pid, since, heartbeat)     -- jobs being simulated right now
 //   provenance(id, fingerprint UNIQUE, version, git_commit, ...), series_fingerprints(id, name,
@@ -21,8 +21,9 @@
 //   view "v_<study>": idx, job, status, one column per swept key (dots -> '_'), one per
 //     metric (its current definition), stale_metrics.
 //
-// Design note. Integer keys and one wide metric row per job keep a job to well under a
-// kilobyte and make a view a scan of study_jobs with two rowid lookups per row; a job's
+// Design note. Integer keys, one wide row per job with its metrics, and a study's swept
+// values in its links keep a job to well under a kilobyte and make a view a scan of
+// study_jobs with one rowid lookup per row; a job's
 // resolved case is stored as its difference from the study's base case. Every write is
 // one short transaction (BEGIN IMMEDIATE; WAL, busy timeout), so readers and several
 // writing processes share a file; a job being simulated is claimed first, so that two
@@ -184,13 +185,13 @@ struct JobRecord {
   FingerprintMethod fingerprint;                    // of result.series_fingerprint
   std::optional<Provenance> provenance;
   std::string series_refused;
-  std::vector<std::pair<std::string, std::string>> parameters;  // (key, JSON value)
 };
 
 struct LinkRecord {
   std::string study;
   long long index = 0;
-  std::string job;  // hash
+  std::string job;                  // hash
+  std::vector<std::string> values;  // the study's swept values of the job, JSON texts
 };
 
 enum class Access { read_only, write, create };

@@ -15,6 +15,7 @@
 #include <chrono>
 #include <set>
 #include <thread>
+#include <tuple>
 
 #include "db/json.h"
 #include "db/sqlite.h"
@@ -84,9 +85,6 @@ CREATE TABLE jobs (
   provenance INTEGER REFERENCES provenance (id),
   revision INTEGER NOT NULL DEFAULT 0
 );
-CREATE TABLE metrics (
-  job INTEGER PRIMARY KEY REFERENCES jobs (id) ON DELETE CASCADE
-);
 CREATE TABLE studies (
   id INTEGER PRIMARY KEY,
   name TEXT NOT NULL UNIQUE,
@@ -103,19 +101,10 @@ CREATE TABLE study_jobs (
   study INTEGER NOT NULL REFERENCES studies (id) ON DELETE CASCADE,
   idx INTEGER NOT NULL,
   job INTEGER NOT NULL REFERENCES jobs (id),
+  p0, p1, p2, p3, p4, p5, p6, p7,
   PRIMARY KEY (study, idx)
 ) WITHOUT ROWID;
 CREATE INDEX study_jobs_job ON study_jobs (job);
-CREATE TABLE keys (
-  id INTEGER PRIMARY KEY,
-  name TEXT NOT NULL UNIQUE
-);
-CREATE TABLE parameters (
-  job INTEGER NOT NULL REFERENCES jobs (id) ON DELETE CASCADE,
-  key INTEGER NOT NULL REFERENCES keys (id),
-  value,
-  PRIMARY KEY (job, key)
-) WITHOUT ROWID;
 CREATE TABLE timeseries (
   job INTEGER PRIMARY KEY REFERENCES jobs (id) ON DELETE CASCADE,
   every INTEGER NOT NULL,
@@ -232,13 +221,17 @@ FileKind inspect_file(sql::Connection& db) {
 }
 
 void check_integrity(sql::Connection& db) {
-  auto q = db.prepare("PRAGMA quick_check");
   std::string problems;
-  int n = 0;
-  while (q.step()) {
-    const std::string line = q.text(0);
-    if (line == "ok") return;
-    if (n++ < 3) problems += "\n  " + line;
+  try {
+    auto q = db.prepare("PRAGMA quick_check");
+    int n = 0;
+    while (q.step()) {
+      const std::string line = q.text(0);
+      if (line == "ok") return;
+      if (n++ < 3) problems += "\n  " + line;
+    }
+  } catch (const sql::Error& e) {  // so damaged that the check itself cannot read it
+    problems = std::string("\n  ") + e.what();
   }
   throw sql::Error(fmt::format(
       "{0}: the database is damaged (PRAGMA quick_check:{1}); nothing was written into it. "
@@ -302,7 +295,9 @@ const Schema::Definition* Schema::definition(const std::string& name, int versio
 
 long long Schema::ensure_definition(const MetricDefinitionRecord& d) {
   if (const Definition* known = definition(d.name, d.version)) return known->id;
-  std::string column = d.version == 1 ? d.name : fmt::format("{}_v{}", d.name, d.version);
+  // In the jobs table, apart from its own columns by the m_ prefix.
+  std::string column =
+      d.version == 1 ? "m_" + d.name : fmt::format("m_{}_v{}", d.name, d.version);
   db_.prepare(
          "INSERT INTO metric_definitions (name, version, column_name, label, unit, meaning) "
          "VALUES (?, ?, ?, ?, ?, ?)")
@@ -314,7 +309,7 @@ long long Schema::ensure_definition(const MetricDefinitionRecord& d) {
       .bind(6, d.meaning)
       .run();
   const long long id = sqlite3_last_insert_rowid(db_.handle());
-  db_.exec(fmt::format("ALTER TABLE metrics ADD COLUMN {} REAL", sql::quote_identifier(column)));
+  db_.exec(fmt::format("ALTER TABLE jobs ADD COLUMN {} REAL", sql::quote_identifier(column)));
   definitions_[id] = {id, d.name, d.version, column};
   return id;
 }
@@ -398,19 +393,21 @@ std::vector<const Schema::Definition*> Schema::metric_set_definitions(long long 
 }
 
 void Schema::write_metrics(long long job, const std::vector<MetricValue>& metrics) {
-  if (metrics.empty()) {
-    db_.prepare("DELETE FROM metrics WHERE job = ?").bind(1, job).run();
-    return;
+  // Every metric column of the job: the result's values, NULL for the others (values of
+  // other definitions belong to another result).
+  std::map<std::string, const MetricValue*> value_of;
+  for (const MetricValue& m : metrics) value_of[definition(m.name, m.version)->column] = &m;
+  std::string set;
+  std::vector<std::optional<double>> values;
+  for (const auto& [id, d] : definitions_) {
+    set += (set.empty() ? "" : ", ") + sql::quote_identifier(d.column) + " = ?";
+    auto it = value_of.find(d.column);
+    values.push_back(it == value_of.end() ? std::nullopt : it->second->value);
   }
-  std::string columns = "job", marks = "?";
-  for (const MetricValue& m : metrics) {
-    columns += ", " + sql::quote_identifier(definition(m.name, m.version)->column);
-    marks += ", ?";
-  }
-  auto q = db_.prepare(fmt::format("INSERT OR REPLACE INTO metrics ({}) VALUES ({})", columns, marks));
-  q.bind(1, job);
-  for (size_t i = 0; i < metrics.size(); ++i) q.bind(static_cast<int>(i) + 2, metrics[i].value);
-  q.run();
+  if (set.empty()) return;
+  auto q = db_.prepare(fmt::format("UPDATE jobs SET {} WHERE id = ?", set));
+  for (size_t i = 0; i < values.size(); ++i) q.bind(static_cast<int>(i) + 1, values[i]);
+  q.bind(static_cast<int>(values.size()) + 1, job).run();
 }
 
 bool Schema::write_series(long long job, const JobResult& r, bool only_if_serving) {
@@ -468,14 +465,8 @@ void Schema::refresh_view(long long study) {
           fmt::format("study '{}': two columns of its view would be named '{}'", name, column));
     columns += fmt::format(",\n  {} AS {}", expression, sql::quote_identifier(column));
   };
-  auto key = db_.prepare("SELECT id FROM keys WHERE name = ?");
-  for (const auto& k : swept) {
-    key.bind(1, k);
-    if (!key.step()) throw sql::Error(fmt::format("{}: swept key {} is not registered", db_.path(), k));
-    add(parameter_column(k),
-        fmt::format("(SELECT value FROM parameters WHERE job = sj.job AND key = {})", key.integer(0)));
-    key.reset();
-  }
+  ensure_swept_columns(swept.size());
+  for (size_t k = 0; k < swept.size(); ++k) add(parameter_column(swept[k]), fmt::format("sj.p{}", k));
   // The writer's metrics, else the newest definition of every metric the file knows.
   std::vector<const Definition*> shown;
   if (!writer_metrics_.empty()) {
@@ -487,19 +478,30 @@ void Schema::refresh_view(long long study) {
     for (const auto& [id, d] : definitions_)
       if (newest[d.name] == &d) shown.push_back(&d);
   }
-  for (const Definition* d : shown) add(d->name, "m." + sql::quote_identifier(d->column));
+  for (const Definition* d : shown) add(d->name, "j." + sql::quote_identifier(d->column));
   const std::string stale =
       set_ >= 0 ? fmt::format("(j.metric_set IS NOT {} AND j.status IN ('done', 'diverged'))", set_)
                 : "0";
   columns += fmt::format(",\n  {} AS stale_metrics", stale);
   const std::string view = study_view_name(name);
   const std::string sql = fmt::format(
-      "CREATE VIEW {} AS SELECT\n  {}\nFROM study_jobs sj JOIN jobs j ON j.id = sj.job "
-      "LEFT JOIN metrics m ON m.job = sj.job\nWHERE sj.study = {}",
+      "CREATE VIEW {} AS SELECT\n  {}\nFROM study_jobs sj JOIN jobs j ON j.id = sj.job\n"
+      "WHERE sj.study = {}",
       sql::quote_identifier(view), columns, study);
   if (stored_sql(db_, view) == sql) return;  // readers keep their plans
   db_.exec("DROP VIEW IF EXISTS " + sql::quote_identifier(view));
   db_.exec(sql);
+}
+
+size_t Schema::swept_columns() {
+  auto q = db_.prepare("SELECT count(*) FROM pragma_table_info('study_jobs') WHERE name LIKE 'p%'");
+  q.step();
+  return static_cast<size_t>(q.integer(0));
+}
+
+void Schema::ensure_swept_columns(size_t n) {
+  for (size_t k = swept_columns(); k < n; ++k)
+    db_.exec(fmt::format("ALTER TABLE study_jobs ADD COLUMN p{}", k));
 }
 
 void Schema::refresh_all_views() {
@@ -572,43 +574,69 @@ void Schema::migrate_from_1(const WriterDefinitions& writer) {
   else
     jobs.bind_null(2);
   jobs.run();
-  if (!v1.empty()) {
-    std::string columns = "job", values = "j.id";
-    for (long long id : v1) {
-      const Definition& d = definitions_.at(id);
-      columns += ", " + sql::quote_identifier(d.column);
-      values += fmt::format(", max(CASE WHEN m.name = {} THEN m.value END)", sql::quote_literal(d.name));
-    }
-    db_.exec(fmt::format(
-        "INSERT INTO metrics ({}) SELECT {} FROM s1_metrics m JOIN jobs j ON j.hash = m.job "
-        "GROUP BY j.id",
-        columns, values));
+  // One row of metrics per name becomes a column of the job's row.
+  for (long long id : v1) {
+    const Definition& d = definitions_.at(id);
+    db_.prepare(fmt::format("UPDATE jobs SET {} = (SELECT value FROM s1_metrics m WHERE m.job = "
+                            "jobs.hash AND m.name = ?)",
+                            sql::quote_identifier(d.column)))
+        .bind(1, d.name)
+        .run();
   }
-  db_.exec("INSERT INTO keys (name) SELECT DISTINCT key FROM s1_parameters ORDER BY key");
-  db_.exec(
-      "INSERT INTO parameters SELECT j.id, k.id, p.value FROM s1_parameters p JOIN jobs j ON "
-      "j.hash = p.job JOIN keys k ON k.name = p.key");
   db_.exec(
       "INSERT INTO studies (name, description, yaml_text, sets_json, case_text, "
       "definition_sha256, swept_json, base, created) SELECT name, description, yaml_text, "
       "sets_json, case_text, definition_sha256, swept_json, NULL, created FROM s1_studies "
       "ORDER BY rowid");
-  db_.exec(
-      "INSERT INTO study_jobs SELECT s.id, o.idx, j.id FROM s1_study_jobs o JOIN studies s ON "
-      "s.name = o.study JOIN jobs j ON j.hash = o.job");
+  // A study's links with its jobs' swept values, in the order of its swept keys.
+  {
+    auto studies = db_.prepare("SELECT id, name, swept_json FROM studies");
+    std::vector<std::tuple<long long, std::string, std::vector<std::string>>> list;
+    while (studies.step())
+      list.emplace_back(studies.integer(0), studies.text(1), json_strings(studies.text(2)));
+    for (const auto& [id, name, swept] : list) {
+      ensure_swept_columns(swept.size());
+      std::string columns = "study, idx, job", values = "?1, o.idx, j.id";
+      for (size_t k = 0; k < swept.size(); ++k) {
+        columns += fmt::format(", p{}", k);
+        values += fmt::format(
+            ", (SELECT value FROM s1_parameters p WHERE p.job = o.job AND p.key = {})",
+            sql::quote_literal(swept[k]));
+      }
+      db_.prepare(fmt::format("INSERT INTO study_jobs ({}) SELECT {} FROM s1_study_jobs o JOIN "
+                              "jobs j ON j.hash = o.job WHERE o.study = ?2",
+                              columns, values))
+          .bind(1, id)
+          .bind(2, name)
+          .run();
+    }
+  }
   db_.exec(
       "INSERT INTO timeseries SELECT j.id, o.every, o.columns_json, o.data FROM s1_timeseries "
       "o JOIN jobs j ON j.hash = o.job");
-  // Nothing lost: every row has its copy (metrics: one row per job instead of per name).
+  // Nothing lost: every row has its copy (a metric value: a column of its job's row; a
+  // swept value: a column of each link of its job to a study sweeping its key).
   std::map<std::string, long long> after = {
       {"studies", count(db_, "studies")},       {"provenance", count(db_, "provenance")},
       {"jobs", count(db_, "jobs")},             {"study_jobs", count(db_, "study_jobs")},
-      {"parameters", count(db_, "parameters")}, {"timeseries", count(db_, "timeseries")}};
+      {"timeseries", count(db_, "timeseries")}};
   {
-    auto q = db_.prepare("SELECT count(*) FROM (SELECT DISTINCT job, name FROM s1_metrics)");
+    long long values = 0;
+    for (long long id : v1)
+      values += count(db_, fmt::format("jobs WHERE {} IS NOT NULL",
+                                       sql::quote_identifier(definitions_.at(id).column)));
+    before["metrics"] = count(db_, "s1_metrics WHERE value IS NOT NULL");
+    after["metrics"] = values;
+    auto q = db_.prepare(
+        "SELECT count(*) FROM s1_study_jobs o JOIN s1_studies s ON s.name = o.study, "
+        "json_each(s.swept_json) k JOIN s1_parameters p ON p.job = o.job AND p.key = k.value");
     q.step();
-    before["metrics"] = q.integer(0);
-    after["metrics"] = count(db_, "metrics") * static_cast<long long>(v1.size());
+    before["parameters"] = q.integer(0);
+    auto a = db_.prepare(
+        "SELECT total(json_array_length(s.swept_json)) FROM study_jobs sj JOIN studies s ON "
+        "s.id = sj.study");
+    a.step();
+    after["parameters"] = a.integer(0);
   }
   for (const auto& [table, n] : before)
     if (after[table] != n)

@@ -19,6 +19,9 @@ class Connection;
 
 enum class FileKind { empty, schema1, current };
 
+// The swept values of a study's job are columns p0.. of its link (study_jobs): as many as
+// the study of the most swept keys needs (made when a study needs more).
+
 // What the file is, reading only; throws sql::Error (leaving it unchanged) for another
 // program's database, a newer schema, or a damaged file.
 FileKind inspect_file(sql::Connection& db);
@@ -68,6 +71,9 @@ class Schema {
   long long ensure_definition(const MetricDefinitionRecord& d);
   long long ensure_fingerprint(const FingerprintMethod& f);
 
+  // The columns p0.. of study_jobs: how many there are; made up to n.
+  size_t swept_columns();
+  void ensure_swept_columns(size_t n);
   // (Re)creates the view of a study from its swept keys and the writer's metric columns.
   void refresh_view(long long study);
   void refresh_all_views();

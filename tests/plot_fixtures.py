@@ -38,16 +38,14 @@ def schema_ids():
     return int(app.group(1), 16), int(version.group(1))
 
 
-def view_sql(study_id, study, swept, metrics, key_ids):
+def view_sql(study_id, study, swept, metrics):
     """The view db/schema.cpp Schema::refresh_view() creates."""
     cols = ["sj.idx AS idx", "j.hash AS job", "j.status AS status"]
-    cols += [f"(SELECT value FROM parameters WHERE job = sj.job AND key = {key_ids[k]}) AS "
-             f"\"{k.replace('.', '_')}\"" for k in swept]
-    cols += [f'm."{m}" AS "{m}"' for m in metrics]
+    cols += [f"sj.p{i} AS \"{k.replace('.', '_')}\"" for i, k in enumerate(swept)]
+    cols += [f'j."m_{m}" AS "{m}"' for m in metrics]
     cols += ["0 AS stale_metrics"]
     return (f'CREATE VIEW "v_{study}" AS SELECT\n  ' + ",\n  ".join(cols) +
-            "\nFROM study_jobs sj JOIN jobs j ON j.id = sj.job LEFT JOIN metrics m ON m.job = "
-            f"sj.job\nWHERE sj.study = {study_id}")
+            f"\nFROM study_jobs sj JOIN jobs j ON j.id = sj.job\nWHERE sj.study = {study_id}")
 
 
 def job_id(name):
@@ -64,8 +62,8 @@ def empty_db(path):
                 "'Release', '3.4', '3.40', '0.7', 'host', 1)")
     for name in METRICS:
         con.execute("INSERT INTO metric_definitions (name, version, column_name, label, unit, "
-                    "meaning) VALUES (?, 1, ?, ?, '', '')", (name, name, name))
-        con.execute(f'ALTER TABLE metrics ADD COLUMN "{name}" REAL')
+                    "meaning) VALUES (?, 1, ?, ?, '', '')", (name, "m_" + name, name))
+        con.execute(f'ALTER TABLE jobs ADD COLUMN "m_{name}" REAL')
     con.commit()
     return con
 
@@ -80,24 +78,19 @@ def add_study(con, name, swept, jobs):
                       "definition_sha256, swept_json, base, created) VALUES (?, '', '', '[]', "
                       "'', '', ?, NULL, '2024-01-01T00:00:00Z')", (name, json.dumps(swept)))
     study_id = cur.lastrowid
-    key_ids = {}
-    for k in swept:
-        con.execute("INSERT OR IGNORE INTO keys (name) VALUES (?)", (k,))
-        key_ids[k] = con.execute("SELECT id FROM keys WHERE name = ?", (k,)).fetchone()[0]
     for idx, (jid, params, status, metrics, case) in enumerate(jobs):
-        con.execute("INSERT OR IGNORE INTO jobs (hash, case_diff, status, provenance) "
-                    "VALUES (?, ?, ?, ?)", (jid, json.dumps(case), status,
-                                            None if status == "pending" else 1))
+        con.execute("INSERT OR IGNORE INTO jobs (hash, case_diff, status, provenance, "
+                    "metric_set) VALUES (?, ?, ?, ?, ?)",
+                    (jid, json.dumps(case), status, None if status == "pending" else 1,
+                     1 if metrics else None))
         row = _job_row(con, jid)
-        con.executemany("INSERT OR IGNORE INTO parameters VALUES (?, ?, ?)",
-                        [(row, key_ids[k], v) for k, v in params.items()])
-        if metrics:
-            names = list(metrics)
-            con.execute(f"INSERT OR REPLACE INTO metrics (job, {', '.join(names)}) VALUES "
-                        f"({', '.join('?' * (len(names) + 1))})",
-                        [row] + [metrics[k] for k in names])
-        con.execute("INSERT INTO study_jobs VALUES (?, ?, ?)", (study_id, idx, row))
-    con.execute(view_sql(study_id, name, swept, METRICS, key_ids))
+        for k, v in metrics.items():
+            con.execute(f'UPDATE jobs SET "m_{k}" = ? WHERE id = ?', (v, row))
+        values = [params.get(k) for k in swept]
+        con.execute(f"INSERT INTO study_jobs (study, idx, job"
+                    f"{''.join(f', p{i}' for i in range(len(swept)))}) VALUES "
+                    f"({', '.join('?' * (3 + len(swept)))})", [study_id, idx, row] + values)
+    con.execute(view_sql(study_id, name, swept, METRICS))
 
 
 def p2p(h, c):

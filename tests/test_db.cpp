@@ -124,19 +124,21 @@ TEST(ResultsDb, NewFileHasTheSchemaVersionAndWal) {
   EXPECT_EQ(scalar(c, "PRAGMA application_id"), 0x6379636c);
   EXPECT_EQ(text_of(c, "PRAGMA journal_mode"), "wal");
   for (const char* table :
-       {"studies", "jobs", "provenance", "study_jobs", "parameters", "metrics", "timeseries",
-        "claims", "metric_definitions", "metric_sets", "series_fingerprints", "cases", "keys"})
+       {"studies", "jobs", "provenance", "study_jobs", "timeseries", "claims",
+        "metric_definitions", "metric_sets", "series_fingerprints", "cases"})
     EXPECT_EQ(scalar(c, fmt::format("SELECT count(*) FROM sqlite_schema WHERE type = 'table' "
                                     "AND name = '{}'",
                                     table)),
               1)
         << table;
-  // Every metric of the engine's table is a registered definition with its column.
+  // Every metric of the engine's table is a registered definition with its column m_NAME
+  // in the jobs table, after the job's own columns.
   EXPECT_EQ(scalar(c, "SELECT count(*) FROM metric_definitions"),
             static_cast<long long>(kMetrics.size()));
-  std::vector<std::string> expected = {"job"};
-  expected.insert(expected.end(), kMetrics.begin(), kMetrics.end());
-  EXPECT_EQ(column_names(c, "metrics"), expected);
+  const std::vector<std::string> columns = column_names(c, "jobs");
+  ASSERT_GE(columns.size(), kMetrics.size());
+  for (size_t k = 0; k < kMetrics.size(); ++k)
+    EXPECT_EQ(columns[columns.size() - kMetrics.size() + k], "m_" + kMetrics[k]);
   EXPECT_EQ(text_of(c, "SELECT name FROM series_fingerprints"), series_fingerprint_method().name);
 }
 
@@ -209,7 +211,7 @@ TEST(ResultsDb, HostileNamesCannotChangeTheSql) {
   ASSERT_TRUE(q.step());
   EXPECT_EQ(q.real(0), 0.5);
   EXPECT_EQ(scalar(db.connection(), "SELECT count(*) FROM jobs"), 1);
-  EXPECT_EQ(scalar(db.connection(), "SELECT count(*) FROM metrics"), 1);
+  EXPECT_EQ(scalar(db.connection(), "SELECT count(*) FROM jobs WHERE m_steps IS NOT NULL"), 1);
 }
 
 TEST(ResultsDb, ParameterValuesKeepTheirTypeAndBits) {
@@ -259,7 +261,7 @@ TEST(ResultsDb, AResultBeatsAFailureAndIsReplacedOnlyWhenAsked) {
   EXPECT_EQ(db.store(other, test_provenance(), kMe), StoreOutcome::stored);
   EXPECT_EQ(scalar(c, "SELECT torque_out_mean FROM v_s WHERE idx = 0"), 2 + 3);
 
-  EXPECT_EQ(scalar(c, "SELECT count(*) FROM metrics"), 1);
+  EXPECT_EQ(scalar(c, "SELECT count(*) FROM jobs WHERE metric_set IS NOT NULL"), 1);
   EXPECT_EQ(scalar(c, "SELECT count(*) FROM jobs WHERE failure_reason IS NULL"), 2);
   EXPECT_EQ(scalar(c, "SELECT count(*) FROM provenance"), 1);
   const auto done = db.job_state(jobs[0].id), pending = db.job_state(jobs[1].id);
@@ -318,7 +320,7 @@ TEST(ResultsDb, StoreOfAJobNeverLinkedIsRefused) {
   TempDir dir;
   ResultsDb db(dir.file("r.db"), Access::create, defs());
   EXPECT_THROW(db.store(make_result(make_job(0, 1.0), 1.0), test_provenance(), kMe), sql::Error);
-  EXPECT_EQ(scalar(db.connection(), "SELECT count(*) FROM metrics"), 0);
+  EXPECT_EQ(scalar(db.connection(), "SELECT count(*) FROM jobs"), 0);
 }
 
 TEST(ResultsDb, AnotherDefinitionNeedsReplaceWhichRelinks) {
@@ -397,7 +399,7 @@ TEST(ResultsDb, ChangedMetricDefinitionsMarkOlderJobsStale) {
                       "torque_out_kurtosis IS NULL"),
             2);
   EXPECT_EQ(scalar(c, "SELECT torque_out_mean FROM v_s WHERE idx = 0"), 1 + 3);
-  EXPECT_EQ(scalar(c, "SELECT speed_ratio FROM metrics"), 1 + 2);  // the old value, kept
+  EXPECT_EQ(scalar(c, "SELECT m_speed_ratio FROM jobs WHERE id = 1"), 1 + 2);  // the old value, kept
   EXPECT_TRUE(db.job_state(jobs[0].id)->stale_metrics);
   // Its recomputation under the new definitions is current again.
   JobResult r = make_result(jobs[0], 5.0);
@@ -593,9 +595,8 @@ TEST(ResultsDb, SurvivesSigkillDuringWrites) {
     auto& c = db.connection();
     EXPECT_EQ(text_of(c, "PRAGMA integrity_check"), "ok");
     EXPECT_GT(scalar(c, "SELECT count(*) FROM jobs WHERE status = 'done'"), 0);
-    EXPECT_EQ(scalar(c, "SELECT count(*) FROM jobs WHERE status = 'done' AND ((SELECT "
-                        "count(*) FROM metrics WHERE job = id) != 1 OR (SELECT length(data) "
-                        "FROM timeseries WHERE job = id) != 8 * 4 * 2000)"),
+    EXPECT_EQ(scalar(c, "SELECT count(*) FROM jobs j WHERE status = 'done' AND (m_steps IS NULL "
+                        "OR (SELECT length(data) FROM timeseries WHERE job = j.id) != 8 * 4 * 2000)"),
               0);
   }
 }
@@ -774,9 +775,9 @@ TEST(SchemaOne, MigratesWithNothingLostAndResumesWithNothingToRun) {
   // The same rows, read through schema 2's keys.
   std::vector<std::string> metrics2;
   for (const std::string& name : kMetrics)
-    for (const auto& r : rows(c, fmt::format("SELECT j.hash, '{0}', m.{1} FROM metrics m JOIN "
-                                             "jobs j ON j.id = m.job",
-                                             name, sql::quote_identifier(name))))
+    for (const auto& r : rows(c, fmt::format("SELECT hash, '{0}', {1} FROM jobs WHERE "
+                                             "metric_set IS NOT NULL",
+                                             name, sql::quote_identifier("m_" + name))))
       metrics2.push_back(r);
   std::sort(metrics2.begin(), metrics2.end());
   std::sort(metrics1.begin(), metrics1.end());
@@ -787,9 +788,12 @@ TEST(SchemaOne, MigratesWithNothingLostAndResumesWithNothingToRun) {
   EXPECT_EQ(rows(c, "SELECT s.name, sj.idx, j.hash FROM study_jobs sj JOIN studies s ON s.id = "
                     "sj.study JOIN jobs j ON j.id = sj.job ORDER BY s.name, sj.idx"),
             links1);
-  EXPECT_EQ(rows(c, "SELECT j.hash, k.name, p.value, typeof(p.value) FROM parameters p JOIN jobs "
-                    "j ON j.id = p.job JOIN keys k ON k.id = p.key ORDER BY j.hash, k.name"),
-            params1);
+  // The swept values: the view's columns (contact.damping, profile.points).
+  std::vector<std::string> params2 = rows(
+      c, "SELECT job, 'contact.damping', contact_damping, typeof(contact_damping) FROM "
+         "v_schema1_fixture UNION ALL SELECT job, 'profile.points', profile_points, "
+         "typeof(profile_points) FROM v_schema1_fixture ORDER BY 1, 2");
+  EXPECT_EQ(params2, params1);
   EXPECT_EQ(rows(c, "SELECT name, description, yaml_text, sets_json, case_text, "
                     "definition_sha256, swept_json, created FROM studies ORDER BY name"),
             studies1);

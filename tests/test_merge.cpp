@@ -74,8 +74,8 @@ std::string dump(const std::string& path) {
   sql::Connection c(path, sql::Open::read_only);
   std::string out;
   for (const char* table :
-       {"studies", "jobs", "provenance", "study_jobs", "parameters", "metrics", "timeseries",
-        "metric_definitions", "metric_sets", "cases", "keys", "series_fingerprints"}) {
+       {"studies", "jobs", "provenance", "study_jobs", "timeseries", "metric_definitions",
+        "metric_sets", "cases", "series_fingerprints"}) {
     auto q = c.prepare(fmt::format("SELECT * FROM {} ORDER BY 1, 2", table));
     out += fmt::format("[{}]\n", table);
     while (q.step()) {
@@ -173,7 +173,7 @@ TEST(Merge, AResultBeatsAFailureWhichBeatsPending) {
                      "torque_out_p2p = 7"),
               1);
     EXPECT_EQ(scalar(out, "SELECT count(*) FROM v_s WHERE idx = 1 AND status = 'failed'"), 1);
-    EXPECT_EQ(scalar(out, "SELECT count(*) FROM metrics"), 1);  // one row per job
+    EXPECT_EQ(scalar(out, "SELECT count(*) FROM jobs WHERE metric_set IS NOT NULL"), 1);
   }
 }
 

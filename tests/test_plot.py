@@ -574,7 +574,7 @@ def test_labels():
 
 def test_schema_is_read_from_the_source():
     sql = fx.schema_sql()
-    for table in ("studies", "jobs", "provenance", "study_jobs", "parameters", "metrics",
+    for table in ("studies", "jobs", "provenance", "study_jobs", "metric_definitions",
                   "timeseries"):
         assert f"CREATE TABLE {table} " in sql, table
     con = sqlite3.connect(DB)

@@ -281,8 +281,8 @@ def test_nightly_index_in_chromium():
         os.rename(os.path.join(directory, today[0][:-4] + ext),
                   os.path.join(directory, old + ext))
     con = sqlite3.connect(os.path.join(directory, old + ".db"))
-    planted = con.execute("UPDATE metrics SET energy_elastic_peak = energy_elastic_peak * "
-                          "(1 + 1e-9) WHERE job = (SELECT job FROM study_jobs WHERE "
+    planted = con.execute("UPDATE jobs SET m_energy_elastic_peak = m_energy_elastic_peak * "
+                          "(1 + 1e-9) WHERE id = (SELECT job FROM study_jobs WHERE "
                           "idx = 2)").rowcount
     con.commit()
     con.close()

@@ -64,8 +64,8 @@ TEST_F(Repro, UntouchedDatabasePasses) {
 
 TEST_F(Repro, AlteredMetricIsDriftNamingJobAndMetric) {
   const std::string job = first_job();
-  const std::string row = " WHERE job = (SELECT id FROM jobs WHERE hash = '" + job + "')";
-  exec("UPDATE metrics SET torque_out_mean = torque_out_mean * (1 + 1e-15)" + row);
+  const std::string row = " WHERE hash = '" + job + "'";
+  exec("UPDATE jobs SET m_torque_out_mean = m_torque_out_mean * (1 + 1e-15)" + row);
   Output o = run_cyclo("repro --db " + db_ + " -j 2");
   EXPECT_EQ(o.code, 1) << o.out;
   EXPECT_NE(o.out.find(job.substr(0, 16)), std::string::npos) << o.out;
@@ -74,7 +74,7 @@ TEST_F(Repro, AlteredMetricIsDriftNamingJobAndMetric) {
   // A tolerance lets such a change pass; counts never do.
   o = run_cyclo("repro --db " + db_ + " -j 2 --rtol 1e-12");
   EXPECT_EQ(o.code, 0) << o.out;
-  exec("UPDATE metrics SET steps = steps + 1" + row);
+  exec("UPDATE jobs SET m_steps = m_steps + 1" + row);
   o = run_cyclo("repro --db " + db_ + " -j 2 --rtol 1");
   EXPECT_EQ(o.code, 1) << o.out;
   EXPECT_NE(o.out.find("steps"), std::string::npos) << o.out;
@@ -91,7 +91,7 @@ TEST_F(Repro, AlteredStoredCaseIsDrift) {
 }
 
 TEST_F(Repro, NullEqualsNullAndAgainstComparesDatabases) {
-  exec("UPDATE metrics SET efficiency = NULL");
+  exec("UPDATE jobs SET m_efficiency = NULL");
   const std::string other = db_ + ".other.db";
   fs::copy_file(db_, other, fs::copy_options::overwrite_existing);
   Output o = run_cyclo("repro --db " + db_ + " --against " + other);
@@ -110,7 +110,7 @@ TEST_F(Repro, SampleIsDeterministicForASeed) {
   };
   EXPECT_TRUE(picked("7"));
   // Which jobs: alter one job's metric and see whether a seed's sample notices, twice alike.
-  exec("UPDATE metrics SET torque_out_mean = -1");
+  exec("UPDATE jobs SET m_torque_out_mean = -1");
   for (const char* seed : {"1", "2", "3"}) {
     const Output a = run_cyclo("repro --db " + db_ + " --sample 2 --seed " + std::string(seed));
     const Output b = run_cyclo("repro --db " + db_ + " --sample 2 --seed " + std::string(seed));

@@ -69,11 +69,12 @@ class Runner : public ::testing::Test {
   // (job, metric, value in shortest round-trip form) of every stored metric, sorted.
   std::set<std::string> metric_rows(const std::string& path) {
     sql::Connection c(path, sql::Open::read_only);
-    auto q = c.prepare("SELECT j.hash, m.* FROM metrics m JOIN jobs j ON j.id = m.job");
+    auto q = c.prepare("SELECT * FROM jobs WHERE metric_set IS NOT NULL");
     std::set<std::string> rows;
     while (q.step())
-      for (int i = 2; i < q.columns(); ++i)
-        rows.insert(q.text(0) + " " + q.column_name(i) + " " +
+      for (int i = 0; i < q.columns(); ++i)
+        if (q.column_name(i).starts_with("m_"))
+        rows.insert(q.text(1) + " " + q.column_name(i) + " " +
                     (q.is_null(i) ? "NULL" : fmt::format("{}", q.real(i))));
     return rows;
   }
@@ -114,7 +115,7 @@ TEST_F(Runner, RunsEveryJobOnTwoThreadsAndResumes) {
   ASSERT_EQ(first.code, 0) << first.out;
   EXPECT_EQ(count(db(), "SELECT COUNT(*) FROM jobs WHERE status = 'done'"), 6);
   EXPECT_EQ(count(db(), "SELECT COUNT(*) FROM v_grid"), 6);
-  EXPECT_EQ(count(db(), "SELECT COUNT(DISTINCT job) FROM metrics"), 6);
+  EXPECT_EQ(count(db(), "SELECT COUNT(*) FROM jobs WHERE metric_set IS NOT NULL"), 6);
   // Every job has every metric.
   EXPECT_EQ(count(db(), "SELECT COUNT(*) FROM v_grid WHERE steps = 2000 AND converged = 1 AND "
                         "stale_metrics = 0"),
@@ -175,7 +176,7 @@ TEST_F(Runner, KilledRunResumesWithNoDuplicateAndNoLoss) {
   ASSERT_EQ(resumed.code, 0) << resumed.out;
   EXPECT_EQ(count(db(), "SELECT COUNT(*) FROM jobs WHERE status = 'done'"), 8);
   EXPECT_EQ(count(db(), "SELECT COUNT(*) FROM study_jobs"), 8);
-  EXPECT_EQ(count(db(), "SELECT COUNT(*) FROM metrics"), 8);
+  EXPECT_EQ(count(db(), "SELECT COUNT(*) FROM jobs WHERE metric_set IS NOT NULL"), 8);
   // Every result stored before the kill is still there, unchanged.
   const auto all = metric_rows(db());
   for (const auto& row : kept) EXPECT_TRUE(all.count(row)) << row;

@@ -79,17 +79,20 @@ std::vector<std::string> results(const fs::path& db) {
   for (const char* q :
        {"SELECT 'job', j.hash, coalesce(b.case_json, ''), j.case_diff, j.status, j.failure_reason, "
         "j.end_time, j.series_fingerprint FROM jobs j LEFT JOIN cases b ON b.id = j.base",
-        "SELECT 'metric', j.hash, m.* FROM metrics m JOIN jobs j ON j.id = m.job",
-        "SELECT 'parameter', j.hash, k.name, p.value FROM parameters p JOIN jobs j ON j.id = "
-        "p.job JOIN keys k ON k.id = p.key",
-        "SELECT 'study_job', s.name, sj.idx, j.hash FROM study_jobs sj JOIN studies s ON s.id = "
-        "sj.study JOIN jobs j ON j.id = sj.job",
+        "SELECT 'study_job', s.name, sj.idx, j.hash, sj.p0, sj.p1, sj.p2 FROM study_jobs sj JOIN "
+        "studies s ON s.id = sj.study JOIN jobs j ON j.id = sj.job",
+        "SELECT 'metric', * FROM jobs",
         "SELECT 'study', name, yaml_text, sets_json, case_text, definition_sha256 FROM studies"}) {
     auto s = c.prepare(q);
     while (s.step()) {
       std::string row;
       for (int i = 0; i < s.columns(); ++i) {
-        if (s.column_name(i) == "job") continue;  // an integer key, not the same in two files
+        // Integer keys differ between two files, times and hosts between two runs: the
+        // metric columns m_* of a job (beside its hash) are what must be equal.
+        const std::string name = s.column_name(i);
+        if (name == "job" || (s.column_name(0) == "'metric'" && i > 0 && name != "hash" &&
+                              !name.starts_with("m_")))
+          continue;
         if (i) row += " | ";
         if (s.is_null(i))
           row += "NULL";
@@ -293,9 +296,7 @@ TEST_F(Slurm, ShardsMergedEqualTheStudyRunWhole) {
   EXPECT_EQ(results(merged), once);  // a second merge changes nothing
 
   EXPECT_EQ(results(merged), results(whole));
-  EXPECT_EQ(count(merged, "SELECT COUNT(*) FROM metrics"),
-            count(whole, "SELECT COUNT(*) FROM metrics"));
-  EXPECT_EQ(count(merged, "SELECT COUNT(*) FROM metrics WHERE torque_out_mean IS NOT NULL"), 6);
+  EXPECT_EQ(count(merged, "SELECT COUNT(*) FROM jobs WHERE m_torque_out_mean IS NOT NULL"), 6);
 }
 
 // The generated scripts themselves, run by bash with the variables Slurm sets: every task,

@@ -3,7 +3,7 @@
 // whole view read, the sqlite3 shell's dump of the view against the same dump of a flat
 // table, the README's GROUP BY query 2; and the cyclo binary on a new 10^6-job study: the
 // time to its first simulation (its first claim) and a dry run's time and peak memory.
-//   bench_schema [JOBS] [DIRECTORY] [CYCLO]
+//   bench_schema [JOBS] [DIRECTORY] [CYCLO] (CYCLO_BENCH_KEEP=1 keeps the database)
 #include <fmt/format.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
@@ -52,6 +52,7 @@ int main(int argc, char** argv) {
   const fs::path dir = argc > 2 ? argv[2] : fs::temp_directory_path();
   const std::string cyclo = argc > 3 ? argv[3] : "";
   const std::string path = (dir / "cyclo-bench-schema.db").string();
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);  // lines reach the output before a fork
   remove_db(path);
 
   // ---- a study of n jobs, linked and stored through ResultsDb -------------------------
@@ -219,5 +220,5 @@ int main(int argc, char** argv) {
     remove_db(fresh);
     fs::remove(study);
   }
-  remove_db(path);
+  if (!std::getenv("CYCLO_BENCH_KEEP")) remove_db(path);
 }

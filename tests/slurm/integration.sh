@@ -125,7 +125,7 @@ differ=$(sqlite3 "$dir/results/merged.db" "ATTACH '$dir/local.db' AS l;
   SELECT (SELECT COUNT(*) FROM (SELECT * FROM v_slurm_small EXCEPT SELECT * FROM l.v_slurm_small))
        + (SELECT COUNT(*) FROM (SELECT * FROM l.v_slurm_small EXCEPT SELECT * FROM v_slurm_small));")
 [ "$differ" -eq 0 ] || fail "$differ rows of the study differ between the merged and the local database"
-metrics=$(sqlite3 "$dir/results/merged.db" "SELECT COUNT(*) * (SELECT COUNT(*) FROM metric_definitions) FROM metrics")
+metrics=$(sqlite3 "$dir/results/merged.db" "SELECT COUNT(*) * (SELECT COUNT(*) FROM metric_definitions) FROM jobs WHERE metric_set IS NOT NULL")
 
 end_time=$(date +%s.%N)
 seconds() { awk -v a="$1" -v b="$2" 'BEGIN { printf "%.1f", b - a }'; }

@@ -32,9 +32,13 @@ FROM study_jobs sj JOIN jobs j ON j.id = sj.job JOIN provenance p ON p.id = j.pr
 WHERE sj.study = (SELECT id FROM studies WHERE name = ?)
 GROUP BY p.id ORDER BY jobs DESC, p.git_commit"""
 
-STUDY_PARAMETERS = """SELECT j.hash, k.name, p.value
-FROM parameters p JOIN study_jobs sj ON sj.job = p.job JOIN jobs j ON j.id = p.job
-JOIN keys k ON k.id = p.key WHERE sj.study = (SELECT id FROM studies WHERE name = ?)"""
+# A study's swept values are the columns p0.. of its links, in the order of its swept keys.
+SWEPT_VALUES = """SELECT j.hash, s.swept_json, sj.*
+FROM study_jobs sj JOIN studies s ON s.id = sj.study JOIN jobs j ON j.id = sj.job"""
+
+STUDY_PARAMETERS = SWEPT_VALUES + "\nWHERE s.name = ?"
+
+JOB_PARAMETERS = SWEPT_VALUES + "\nWHERE j.hash = ? ORDER BY s.id LIMIT 1"
 
 JOBS_BY_PREFIX = """SELECT hash FROM jobs WHERE substr(hash, 1, length(?1)) = ?1
 ORDER BY hash LIMIT ?2"""
@@ -46,8 +50,6 @@ FROM jobs j LEFT JOIN cases c ON c.id = j.base WHERE j.hash = ?"""
 JOB_SERIES = """SELECT t.columns_json, t.data FROM timeseries t JOIN jobs j ON j.id = t.job
 WHERE j.hash = ?"""
 
-JOB_PARAMETERS = """SELECT k.name, p.value FROM parameters p JOIN keys k ON k.id = p.key
-JOIN jobs j ON j.id = p.job WHERE j.hash = ?"""
 
 RELATION = "SELECT type FROM sqlite_master WHERE name = ? AND type IN ('table', 'view')"
 
@@ -115,9 +117,15 @@ def study_job_metric(con, name, metric):
     return con.execute(study_job_metric_sql(name, metric)).fetchall()
 
 
+def _swept(row):
+    """(key, value) of a SWEPT_VALUES row: its sj.* is study, idx, job, then p0.."""
+    return zip(json.loads(row[1]), row[5:])
+
+
 def study_parameters(con, name):
     """(job, key, value) of every swept value of a study's jobs."""
-    return con.execute(STUDY_PARAMETERS, (name,)).fetchall()
+    return [(row[0], key, value) for row in con.execute(STUDY_PARAMETERS, (name,))
+            for key, value in _swept(row)]
 
 
 def jobs_by_prefix(con, prefix, limit):
@@ -135,7 +143,9 @@ def job_series(con, job_id):
 
 
 def job_parameters(con, job_id):
-    return dict(con.execute(JOB_PARAMETERS, (job_id,)))
+    """{key: value} of a job's swept values in the first study that holds it."""
+    row = con.execute(JOB_PARAMETERS, (job_id,)).fetchone()
+    return dict(_swept(row)) if row else {}
 
 
 def relation(con, name):
