@@ -873,3 +873,49 @@ TEST(Connection, MemoryModeMakesNoFile) {
 
 }  // namespace
 }  // namespace cyclo
+
+namespace cyclo {
+namespace {
+
+// A schema-1 database merges with a schema-2 one into a new file (the old one is read as
+// it is); into a schema-1 output the merge is refused, naming what to do.
+TEST(SchemaOne, MergesWithASchemaTwoDatabase) {
+  Fixture f;
+  const std::string before = file_bytes(f.db);
+  const std::string other = f.dir.file("other.db");
+  {
+    ResultsDb db(other, Access::create, defs());
+    put(db, make_study("s"), make_jobs(2));
+    db.store(make_result(make_jobs(2)[0], 1.0), test_provenance(), kMe);
+  }
+  const std::string out = f.dir.file("out.db");
+  const test::Output o = test::run_cyclo("merge " + out + " " + f.db + " " + other);
+  ASSERT_EQ(o.code, 0) << o.out;
+  EXPECT_TRUE(file_bytes(f.db) == before);
+  sql::Connection c(out, sql::Open::read_only);
+  EXPECT_EQ(scalar(c, "SELECT count(*) FROM v_schema1_fixture WHERE status = 'done'"), 4);
+  EXPECT_EQ(scalar(c, "SELECT count(*) FROM v_s"), 2);
+  EXPECT_EQ(rows(c, "SELECT job FROM v_schema1_fixture ORDER BY job"), f.ids());
+  const test::Output into = test::run_cyclo("merge " + f.db + " " + other);
+  EXPECT_EQ(into.code, 2) << into.out;
+  EXPECT_NE(into.out.find("cyclo migrate " + f.db), std::string::npos) << into.out;
+  EXPECT_TRUE(file_bytes(f.db) == before);
+}
+
+// repro re-runs a database's jobs on the executor of `run`, without claims: it writes
+// nothing into the database it checks.
+TEST(SchemaOne, ReproWritesNothingIntoTheDatabaseItChecks) {
+  Fixture f;
+  ASSERT_EQ(test::run_cyclo("migrate " + f.db).code, 0);
+  { sql::Connection c(f.db, sql::Open::read_write); c.exec("PRAGMA wal_checkpoint(TRUNCATE)"); }
+  const std::string before = file_bytes(f.db);
+  const auto mtime = fs::last_write_time(f.db);
+  const test::Output o = test::run_cyclo("repro --db " + f.db + " -j 2");
+  EXPECT_TRUE(o.code == 0 || o.code == 1) << o.out;  // no drift, or drift: never a write
+  EXPECT_TRUE(file_bytes(f.db) == before);
+  EXPECT_EQ(fs::last_write_time(f.db), mtime);
+  EXPECT_TRUE(!fs::exists(f.db + "-wal") || fs::file_size(f.db + "-wal") == 0);
+}
+
+}  // namespace
+}  // namespace cyclo
