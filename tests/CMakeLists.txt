@@ -64,3 +64,6 @@ case "$symbols" in *@GLIBC_*) ;; *) echo "nm lists no glibc imports of $1"; exit
 found=$(printf '%s\n' "$symbols" | grep -E '^(__)?(a?(sin|cos|tan)h?|atan2|sincos|exp|exp2|exp10|expm1|log|log2|log10|log1p|pow|cbrt|hypot|erfc?|lgamma|tgamma)[fl]?(_finite)?(@|$)|^_ZGV.*_(sin|cos|tan|atan2|exp|log|pow)f?(@|$)')
 [ -z "$found" ] || { echo "$1 imports libm transcendentals (use engine/detmath):"; echo "$found"; exit 1; }
 ]=] sh $<TARGET_FILE:cyclo>)
+
+# tools/setup.sh's stamp of the source state: a stale build is always rebuilt.
+add_test(NAME setup_stamp COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/setup_stamp.sh ${PROJECT_SOURCE_DIR})

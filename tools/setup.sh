@@ -30,9 +30,25 @@ cyclo_install_packages() {
       "${missing[@]}" >&2
 }
 
-# Configures (when needed) and builds PRESET; ninja makes a no-op build cheap.
+# What the build of the sources in the tree would depend on: git HEAD, every change to a
+# tracked file, every untracked (and not ignored) file, and the package list. Empty when the
+# tree is not a git checkout: then every call builds.
+cyclo_source_state() {
+  (cd "$CYCLO_ROOT" && git rev-parse --is-inside-work-tree >/dev/null 2>&1 || exit 0
+   { git rev-parse HEAD && git diff HEAD --binary &&
+     git ls-files --others --exclude-standard -z | xargs -0 -r cat --
+     echo "${CYCLO_PACKAGES[*]}"; } 2>/dev/null | sha1sum | cut -c1-40)
+}
+
+# Configures (when needed) and builds PRESET. A stamp of the source state the last build
+# was made from lets an up-to-date call skip both the package check and the build (the
+# provenance of every stored job comes from the build: any edit, tracked or not, builds).
 cyclo_build() {
-  local preset=$1
+  local preset=$1 state stamp="$CYCLO_ROOT/build/$1/.cyclo-source-state"
+  state=$(cyclo_source_state)
+  if [ -n "$state" ] && [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$state" ]; then
+    return 0
+  fi
   cyclo_install_packages "${CYCLO_PACKAGES[@]}" || return 1
   if [ ! -f "$CYCLO_ROOT/build/$preset/build.ninja" ]; then
     (cd "$CYCLO_ROOT" && cmake --preset "$preset" >&2) || return 1
@@ -48,5 +64,6 @@ cyclo_build() {
   compiled=$(grep -c 'Building' "$log" || true)
   [ "$compiled" -gt 0 ] && echo "cyclo: rebuilt ($compiled files compiled)" >&2
   rm -f "$log"
+  [ -n "$state" ] && echo "$state" >"$stamp"
   return 0
 }
