@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <bit>
 #include <cmath>
 #include <cstring>
 
@@ -95,22 +96,45 @@ std::optional<std::string> export_timeseries(ResultsDb& db, const std::string& j
   auto q = c.prepare("SELECT columns_json, data FROM timeseries WHERE job = ?");
   q.bind(1, job);
   if (!q.step()) return std::nullopt;
-  const std::vector<std::string> columns = json_strings(c, q.text(0));
-  const std::string_view data = q.blob(1);
-  // store() writes whole rows of columns.size() doubles; anything else was changed since.
-  if (columns.empty() || data.size() % (sizeof(double) * columns.size()) != 0)
-    throw sql::Error(fmt::format(
-        "{}: the stored time series of job {} is damaged: {} columns and {} bytes of data, "
-        "expected at least one column and whole rows of 8 bytes per column",
-        c.path(), job, columns.size(), data.size()));
+  return series_csv(decode_series(c, job, q.text(0), q.blob(1)));
+}
+
+Series decode_series(sql::Connection& c, const std::string& job, const std::string& columns_json,
+                     std::string_view data) {
+  static_assert(std::endian::native == std::endian::little, "the blob holds little-endian doubles");
+  auto damaged = [&](const std::string& what) {
+    return sql::Error(fmt::format("{}: the stored time series of job {} is damaged: {}", c.path(),
+                                  job, what));
+  };
+  // CASE evaluates lazily, so that json_type never sees malformed JSON (an SQL error).
+  auto q = c.prepare(
+      "SELECT CASE WHEN NOT json_valid(?1) THEN 'not JSON' WHEN json_type(?1) <> 'array' "
+      "THEN 'not a JSON array' WHEN EXISTS (SELECT 1 FROM json_each(?1) WHERE type <> 'text') "
+      "THEN 'not all strings' END");
+  q.bind(1, columns_json);
+  q.step();
+  if (!q.is_null(0)) throw damaged("its column names are " + q.text(0));
+  Series s;
+  s.columns = json_strings(c, columns_json);
+  // The writer stores t and whole rows of the channels asked for.
+  if (s.columns.empty() || s.columns[0] != "t")
+    throw damaged(fmt::format("its first column is {}, expected t",
+                              s.columns.empty() ? "missing" : json_quote(s.columns[0])));
+  if (data.size() % (sizeof(double) * s.columns.size()) != 0)
+    throw damaged(fmt::format("{} columns and {} bytes of data, expected whole rows of 8 bytes "
+                              "per column",
+                              s.columns.size(), data.size()));
+  s.values.resize(data.size() / sizeof(double));
+  if (!data.empty()) std::memcpy(s.values.data(), data.data(), data.size());  // no rows: null
+  return s;
+}
+
+std::string series_csv(const Series& s) {
   std::string out;
-  for (size_t i = 0; i < columns.size(); ++i) out += (i ? "," : "") + csv_field(columns[i]);
+  for (size_t i = 0; i < s.columns.size(); ++i) out += (i ? "," : "") + csv_field(s.columns[i]);
   out += '\n';
-  for (size_t i = 0; i < data.size() / sizeof(double); ++i) {
-    double x;
-    std::memcpy(&x, data.data() + i * sizeof x, sizeof x);
-    out += fmt::format("{}{}", x, (i + 1) % columns.size() ? ',' : '\n');
-  }
+  for (size_t i = 0; i < s.values.size(); ++i)
+    out += fmt::format("{}{}", s.values[i], (i + 1) % s.columns.size() ? ',' : '\n');
   return out;
 }
 

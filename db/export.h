@@ -5,6 +5,7 @@
 
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace cyclo {
@@ -18,7 +19,24 @@ std::string export_study(ResultsDb& db, const std::string& study, TableFormat fo
 // The ids of the jobs that start with `prefix`, sorted.
 std::vector<std::string> jobs_with_prefix(ResultsDb& db, const std::string& prefix);
 // A job's stored time series as CSV (its columns as header); nullopt when it has none,
-// sql::Error when its stored shape is damaged (no columns, or a partial row).
+// sql::Error when it is damaged (decode_series).
 std::optional<std::string> export_timeseries(ResultsDb& db, const std::string& job);
+
+namespace sql {
+class Connection;
+}
+
+// A stored time series: its channel names and its rows, one after the other.
+struct Series {
+  std::vector<std::string> columns;
+  std::vector<double> values;  // row-major, columns.size() per row
+};
+// Decodes the timeseries table's columns_json and data of `job` as the writer stores them:
+// a JSON array of channel names, t first, and whole rows of little-endian float64, one per
+// column. sql::Error naming the database (c) and the job for anything else.
+Series decode_series(sql::Connection& c, const std::string& job, const std::string& columns_json,
+                     std::string_view data);
+// The series as CSV: its columns as header, numbers in shortest round-trip form.
+std::string series_csv(const Series& s);
 
 }  // namespace cyclo

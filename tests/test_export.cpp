@@ -207,6 +207,41 @@ TEST(Export, ADamagedTimeseriesIsExit2SayingSo) {
   }
 }
 
+// decode_series: the blob is whole rows of little-endian doubles under a JSON array of
+// names that starts with t; every other shape is refused naming what is wrong.
+TEST(Export, ASeriesDecodesOnlyInTheShapeTheWriterStores) {
+  sql::Connection c(":memory:", sql::Open::create);
+  const std::vector<double> rows = {0.0, kThird, -1e300, 1e-5, kTenth, 0.0};
+  const std::string blob(reinterpret_cast<const char*>(rows.data()), rows.size() * sizeof(double));
+  const Series s = decode_series(c, "j", R"(["t","torque_out","a,b"])", blob);
+  EXPECT_EQ(s.columns, (std::vector<std::string>{"t", "torque_out", "a,b"}));
+  EXPECT_EQ(s.values, rows);
+  EXPECT_EQ(series_csv(s), "t,torque_out,\"a,b\"\n0,0.3333333333333333,-1e+300\n1e-05,0.30000000000000004,0\n");
+  EXPECT_EQ(decode_series(c, "j", R"(["t"])", "").values.size(), 0u);  // no rows yet
+
+  const std::vector<std::pair<std::string, std::string>> damaged = {
+      {"[\"t\"", "its column names are not JSON"},
+      {R"({"t": 1})", "its column names are not a JSON array"},
+      {R"("t")", "its column names are not a JSON array"},
+      {R"(["t", 2, "x"])", "its column names are not all strings"},
+      {R"(["t", ["x"]])", "its column names are not all strings"},
+      {"[]", "its first column is missing, expected t"},
+      {R"(["torque_out","t","x"])", "its first column is \"torque_out\", expected t"},
+      {R"(["t","x","y","z"])", "4 columns and 48 bytes of data, expected whole rows"},
+  };
+  for (const auto& [columns, message] : damaged) {
+    try {
+      decode_series(c, "j", columns, blob);
+      ADD_FAILURE() << columns << " decoded";
+    } catch (const sql::Error& e) {
+      EXPECT_NE(std::string(e.what()).find(":memory:: the stored time series of job j is damaged: " + message),
+                std::string::npos)
+          << e.what();
+    }
+  }
+  EXPECT_THROW(decode_series(c, "j", R"(["t","x"])", blob.substr(0, 40)), sql::Error);  // 2.5 rows
+}
+
 TEST(Export, AnOutputThatIsTheDatabaseIsRefused) {
   TempDir dir;
   const std::string db = make_database(dir);
