@@ -608,9 +608,14 @@ void read_timeseries(const YAML::Node& t, Study& s, Problems& p) {
 }  // namespace
 
 Study load_study(const std::string& path, std::span<const std::string> sets, long long max_jobs) {
+  return parse_study(read_file(path, "a study file (YAML)"), path, sets, max_jobs);
+}
+
+Study parse_study(std::string yaml_text, const std::string& path, std::span<const std::string> sets,
+                  long long max_jobs) {
   Study s;
   s.path = path;
-  s.yaml_text = read_file(path, "a study file (YAML)");
+  s.yaml_text = std::move(yaml_text);
   s.sets.assign(sets.begin(), sets.end());
   YAML::Node root;
   try {

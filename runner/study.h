@@ -89,6 +89,9 @@ struct Study {
 // bounds raw_size().
 Study load_study(const std::string& path, std::span<const std::string> sets = {},
                  long long max_jobs = 1'000'000);
+// The same from the file's text; `path` names it in messages, and case: is relative to it.
+Study parse_study(std::string yaml_text, const std::string& path, std::span<const std::string> sets = {},
+                  long long max_jobs = 1'000'000);
 
 struct Job {
   long long index = 0;  // among the study's unique jobs
