@@ -20,7 +20,11 @@ namespace {
 
 constexpr int kIdentityFormat = 1;  // bump when the meaning of a stored case changes
 
-size_t edit_distance(std::string_view a, std::string_view b) {
+// The edit distance of a and b, or `limit` when it is at least that. It is at least their
+// difference in length, so a long unknown name (a fuzzed input of kilobytes) is compared with
+// no name rather than in time of its length times every name.
+size_t edit_distance(std::string_view a, std::string_view b, size_t limit) {
+  if (std::max(a.size(), b.size()) - std::min(a.size(), b.size()) >= limit) return limit;
   std::vector<size_t> row(b.size() + 1);
   for (size_t j = 0; j <= b.size(); ++j) row[j] = j;
   for (size_t i = 1; i <= a.size(); ++i) {
@@ -158,7 +162,7 @@ std::string nearest_name(std::string_view name, std::span<const std::string> nam
   std::string best;
   size_t best_d = std::max<size_t>(1, name.size() / 3) + 1;  // a slip, not another word
   for (const auto& n : names) {
-    const size_t d = edit_distance(name, n);
+    const size_t d = edit_distance(name, n, best_d);
     if (d < best_d && n != name) best_d = d, best = n;
   }
   return best;
@@ -190,7 +194,7 @@ std::string suggest_key(std::string_view key) {
   size_t best_d = std::max<size_t>(3, key.size() / 4) + 1;
   auto consider = [&](std::string_view candidate) {
     if (candidate == key) return;
-    size_t d = edit_distance(key, candidate);
+    size_t d = edit_distance(key, candidate, best_d);
     if (d < best_d) best_d = d, best = candidate;
   };
   for (const auto& k : case_keys()) {
