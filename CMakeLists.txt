@@ -9,6 +9,7 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 option(CYCLO_WERROR "Treat compiler warnings as errors" ON)
 option(CYCLO_NATIVE "Tune for this CPU (-march=native): faster, results no longer portable" OFF)
 set(CYCLO_SANITIZE "" CACHE STRING "Sanitizers to build with, e.g. address,undefined")
+option(CYCLO_FUZZ "Build the libFuzzer targets of tests/fuzz only (Clang; the fuzz preset)" OFF)
 
 # MODEL.md §9: results are bit-identical on every x86-64 machine for the same flags, so no
 # fused multiply-add contraction, no fast-math, no CPU-specific code unless asked for.
@@ -51,4 +52,8 @@ enable_testing()
 add_subdirectory(engine)
 add_subdirectory(db)
 add_subdirectory(runner)
-add_subdirectory(tests)
+if(CYCLO_FUZZ)
+  add_subdirectory(tests/fuzz)
+else()
+  add_subdirectory(tests)
+endif()

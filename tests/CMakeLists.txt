@@ -29,6 +29,21 @@ set_tests_properties(plot PROPERTIES TIMEOUT 300 LABELS python
 add_test(NAME nightly_golden COMMAND cyclo repro --golden ${PROJECT_SOURCE_DIR}/studies/nightly/golden.csv)
 set_tests_properties(nightly_golden PROPERTIES TIMEOUT 600 LABELS slow)
 
+# Fuzzing (tests/fuzz/): the fuzz preset built once (Clang, libFuzzer, ASan + UBSan), then
+# each target for a fixed number of inputs from its seeds with a fixed seed, and every input
+# of the regression corpus tests/fuzz/regressions/ (tests/fuzz/run.sh). Exit 77: no Clang.
+add_test(NAME fuzz_build COMMAND bash -c [=[
+command -v clang++ >/dev/null || { echo "skipped: clang++ is not installed (tools/test installs it)"; exit 77; }
+source tools/setup.sh && cyclo_build fuzz]=])
+set_tests_properties(fuzz_build PROPERTIES FIXTURES_SETUP fuzz LABELS slow SKIP_RETURN_CODE 77
+                     TIMEOUT 1500 WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+foreach(target study case series)
+  add_test(NAME fuzz_${target} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/run.sh
+                                       ${PROJECT_SOURCE_DIR}/build/fuzz ${target} --runs 2000)
+  set_tests_properties(fuzz_${target} PROPERTIES FIXTURES_REQUIRED fuzz LABELS slow TIMEOUT 900
+                       SKIP_RETURN_CODE 77)
+endforeach()
+
 # End to end on a real Slurm: a private single-node cluster (installs slurm-wlm and munge
 # when missing, needs root; exit 77 = skipped), a job array and its merge job.
 add_test(NAME slurm_integration

@@ -9,8 +9,9 @@ CYCLO_PACKAGES=(cmake ninja-build g++ git pkg-config libeigen3-dev libsqlite3-de
   libspdlog-dev libfmt-dev libyaml-cpp-dev libgtest-dev libgmock-dev libcli11-dev
   libbenchmark-dev python3 python3-numpy python3-matplotlib)
 
-# What only the test suite needs (tools/test installs these; tools/cyclo does not).
-CYCLO_TEST_PACKAGES=()
+# What only the test suite needs (tools/test installs these; tools/cyclo does not): Clang,
+# its libFuzzer and sanitizer runtime and OpenMP for the fuzz preset.
+CYCLO_TEST_PACKAGES=(clang libclang-rt-14-dev libomp-dev)
 
 cyclo_as_root() {
   if [ "$(id -u)" -eq 0 ]; then "$@"; else sudo "$@"; fi
