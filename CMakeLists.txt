@@ -10,10 +10,18 @@ option(CYCLO_WERROR "Treat compiler warnings as errors" ON)
 option(CYCLO_NATIVE "Tune for this CPU (-march=native): faster, results no longer portable" OFF)
 set(CYCLO_SANITIZE "" CACHE STRING "Sanitizers to build with, e.g. address,undefined")
 option(CYCLO_FUZZ "Build the libFuzzer targets of tests/fuzz only (Clang; the fuzz preset)" OFF)
+option(CYCLO_ENGINE_ONLY "Build the engine and the engine-only golden check only (the aarch64 preset)" OFF)
 
-# MODEL.md §9: results are bit-identical on every x86-64 machine for the same flags, so no
-# fused multiply-add contraction, no fast-math, no CPU-specific code unless asked for.
+# MODEL.md §9: results are bit-identical on every x86-64 and aarch64 machine for the same
+# flags, so no fused multiply-add contraction, no fast-math, no CPU-specific code unless
+# asked for.
 set(CYCLO_FP_FLAGS -ffp-contract=off -fno-fast-math)
+# On aarch64 Eigen's NEON packets compute a*b+c with a fused instruction whenever the CPU
+# has FMA (the __ARM_FEATURE_FMA macro), whatever -ffp-contract says: without the macro they
+# multiply, then add, as on x86-64, and the nightly study gives the x86-64 bits.
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(aarch64|arm64)$")
+  list(APPEND CYCLO_FP_FLAGS -U__ARM_FEATURE_FMA)
+endif()
 add_compile_options(-Wall -Wextra -Wpedantic ${CYCLO_FP_FLAGS})
 if(CYCLO_WERROR)
   add_compile_options(-Werror)
@@ -31,6 +39,19 @@ if(CYCLO_SANITIZE)
 endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+
+# A cross build needs no library of the target architecture: Eigen is headers, and fmt is
+# used header-only from the host's headers, searched after the cross compiler's own
+# (-idirafter) so that nothing else of the host's /usr/include comes in.
+if(CYCLO_ENGINE_ONLY)
+  add_library(fmt::fmt INTERFACE IMPORTED)
+  target_compile_definitions(fmt::fmt INTERFACE FMT_HEADER_ONLY)
+  target_compile_options(fmt::fmt INTERFACE -idirafter /usr/include)
+  add_subdirectory(engine)
+  add_subdirectory(tests/golden)
+  return()
+endif()
+
 find_package(OpenMP REQUIRED)
 find_package(SQLite3 REQUIRED)
 find_package(fmt REQUIRED)

@@ -29,6 +29,20 @@ set_tests_properties(plot PROPERTIES TIMEOUT 300 LABELS python
 add_test(NAME nightly_golden COMMAND cyclo repro --golden ${PROJECT_SOURCE_DIR}/studies/nightly/golden.csv)
 set_tests_properties(nightly_golden PROPERTIES TIMEOUT 600 LABELS slow)
 
+# The same bits from other compilers and architectures (tests/golden/check.sh): the engine
+# alone against the golden file here (what the aarch64 check runs, so a difference there is
+# the architecture's), the whole cyclo built with Clang (the clang preset), and the engine
+# cross-built for aarch64 run under qemu-aarch64 (the aarch64 preset). Exit 77: the
+# compiler or qemu is not installed (tools/test installs them), skipped.
+add_subdirectory(golden)
+set(_golden ${PROJECT_SOURCE_DIR}/studies/nightly/golden.csv)
+set(_check bash ${CMAKE_CURRENT_SOURCE_DIR}/golden/check.sh $<TARGET_FILE:golden_jobs> ${_golden})
+add_test(NAME golden_engine COMMAND ${_check} host $<TARGET_FILE:golden_engine>)
+add_test(NAME golden_clang COMMAND ${_check} clang)
+add_test(NAME golden_aarch64 COMMAND ${_check} aarch64)
+set_tests_properties(golden_engine golden_clang golden_aarch64 PROPERTIES
+                     LABELS slow SKIP_RETURN_CODE 77 TIMEOUT 1500 WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+
 # Fuzzing (tests/fuzz/): the fuzz preset built once (Clang, libFuzzer, ASan + UBSan), then
 # each target for a fixed number of inputs from its seeds with a fixed seed, and every input
 # of the regression corpus tests/fuzz/regressions/ (tests/fuzz/run.sh). Exit 77: no Clang.

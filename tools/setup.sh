@@ -10,8 +10,9 @@ CYCLO_PACKAGES=(cmake ninja-build g++ git pkg-config libeigen3-dev libsqlite3-de
   libbenchmark-dev python3 python3-numpy python3-matplotlib)
 
 # What only the test suite needs (tools/test installs these; tools/cyclo does not): Clang,
-# its libFuzzer and sanitizer runtime and OpenMP for the fuzz preset.
-CYCLO_TEST_PACKAGES=(clang libclang-rt-14-dev libomp-dev)
+# its libFuzzer and sanitizer runtime and OpenMP for the clang and fuzz presets; the aarch64
+# cross compiler and qemu-aarch64 for the aarch64 golden check.
+CYCLO_TEST_PACKAGES=(clang libclang-rt-14-dev libomp-dev g++-aarch64-linux-gnu qemu-user)
 
 cyclo_as_root() {
   if [ "$(id -u)" -eq 0 ]; then "$@"; else sudo "$@"; fi

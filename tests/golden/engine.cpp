@@ -1,0 +1,173 @@
+// golden_engine JOBS GOLDEN [THREADS]: runs the jobs that golden_jobs wrote with the engine
+// alone and compares every row of the golden file (status, series hash, each metric) with
+// its own. The rows hold floats in shortest round-trip form, so the same text means the same
+// bits: exit 0 when every row is the same, 1 naming the first job and quantity that differ.
+// The engine alone needs neither YAML nor SQLite, so this program cross-builds (the aarch64
+// preset) and runs under qemu-aarch64; the rows come from the engine's own simulate() and
+// metric_names(), so the check follows any change of either.
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <thread>
+#include <vector>
+
+#include "engine/simulate.h"
+#include "tests/golden/case_text.h"
+
+namespace {
+
+using namespace cyclo;
+
+struct Job {
+  std::string id;
+  long long index = 0;
+  Case value;
+};
+
+// (job id, quantity) -> value, the golden file's columns.
+using Rows = std::map<std::pair<std::string, std::string>, std::string>;
+
+std::string read_text(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error(path + ": cannot read the file");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+std::vector<Job> read_jobs(const std::string& path) {
+  std::vector<Job> jobs;
+  std::map<std::string, std::string, std::less<>> values;
+  auto finish = [&] {
+    if (!jobs.empty()) jobs.back().value = golden::case_from_text(values);
+    values.clear();
+  };
+  std::istringstream in(read_text(path));
+  for (std::string line; std::getline(in, line);) {
+    if (line.empty()) continue;
+    const size_t space = line.find(' ');
+    if (space == std::string::npos) throw std::runtime_error(path + ": expected KEY VALUE, got " + line);
+    if (line.starts_with("job ")) {
+      finish();
+      const size_t second = line.find(' ', 4);
+      jobs.push_back({line.substr(4, second - 4), std::stoll(line.substr(second + 1)), {}});
+    } else {
+      values[line.substr(0, space)] = line.substr(space + 1);
+    }
+  }
+  finish();
+  return jobs;
+}
+
+// The golden file's rows, in file order.
+std::vector<std::pair<std::pair<std::string, std::string>, std::string>> read_golden(const std::string& path) {
+  std::vector<std::pair<std::pair<std::string, std::string>, std::string>> rows;
+  std::istringstream in(read_text(path));
+  for (std::string line; std::getline(in, line);) {
+    if (line.empty() || line[0] == '#' || line == "job,index,quantity,value") continue;
+    std::vector<std::string> f;
+    std::stringstream ss(line);
+    for (std::string cell; std::getline(ss, cell, ',');) f.push_back(cell);
+    if (f.size() != 4) throw std::runtime_error(path + ": expected job,index,quantity,value, got " + line);
+    rows.push_back({{f[0], f[2]}, f[3]});
+  }
+  return rows;
+}
+
+// The rows of one job as `cyclo repro --golden` writes them (runner/job.cpp's statuses).
+void run(const Job& job, Rows& out) {
+  auto row = [&](const std::string& quantity, std::string value) { out[{job.id, quantity}] = std::move(value); };
+  try {
+    const SimulationResult r = simulate(*build_model(job.value));
+    row("status", r.termination == Termination::completed  ? "done"
+                  : r.termination == Termination::diverged ? "diverged"
+                                                           : "failed");
+    row("series_sha256", r.series_sha256);
+    const auto names = metric_names();
+    for (size_t i = 0; i < names.size(); ++i)
+      row(std::string(names[i]), r.metrics[i] ? fmt::format("{}", *r.metrics[i]) : "NULL");
+  } catch (const std::exception& e) {
+    row("status", "failed");
+    fmt::print(stderr, "job {}: {}\n", job.index, e.what());
+  }
+}
+
+const char* platform() {
+#if defined(__aarch64__)
+  return "aarch64";
+#elif defined(__x86_64__)
+  return "x86-64";
+#else
+  return "this architecture";
+#endif
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 3 || argc > 4) {
+    fmt::print(stderr, "usage: golden_engine JOBS GOLDEN [THREADS]\n");
+    return 2;
+  }
+  std::vector<Job> jobs;
+  std::vector<std::pair<std::pair<std::string, std::string>, std::string>> golden;
+  try {
+    jobs = read_jobs(argv[1]);
+    golden = read_golden(argv[2]);
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "golden_engine: {}\n", e.what());
+    return 2;
+  }
+  const unsigned threads = argc == 4 ? std::stoul(argv[3]) : std::max(1u, std::thread::hardware_concurrency());
+
+  const auto t0 = std::chrono::steady_clock::now();
+  std::vector<Rows> rows(jobs.size());
+  std::atomic<size_t> next{0};
+  std::vector<std::thread> pool;
+  for (unsigned t = 0; t < threads; ++t)
+    pool.emplace_back([&] {
+      for (size_t i; (i = next++) < jobs.size();) run(jobs[i], rows[i]);
+    });
+  for (auto& t : pool) t.join();
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  Rows now;
+  std::map<std::string, long long> index;
+  for (size_t i = 0; i < jobs.size(); ++i) {
+    now.merge(rows[i]);
+    index[jobs[i].id] = jobs[i].index;
+  }
+
+  // Every golden row in file order, then the rows the golden file does not have.
+  std::vector<std::string> diffs;
+  auto differ = [&](const std::string& job, const std::string& quantity, const std::string& want,
+                    const std::string& got) {
+    const auto it = index.find(job);
+    diffs.push_back(fmt::format("job {} ({}) {}: golden {}, {} {}", it == index.end() ? "?" : std::to_string(it->second),
+                                job.substr(0, 16), quantity, want, platform(), got));
+  };
+  for (const auto& [key, value] : golden) {
+    const auto it = now.find(key);
+    if (it == now.end())
+      differ(key.first, key.second, value, "has no such row");
+    else if (it->second != value)
+      differ(key.first, key.second, value, it->second);
+    if (it != now.end()) now.erase(it);
+  }
+  for (const auto& [key, value] : now) differ(key.first, key.second, "has no such row", value);
+
+  const std::string build = fmt::format("{}, {}", platform(), __VERSION__);
+  if (diffs.empty()) {
+    fmt::print("golden_engine: OK — {} jobs bit-identical to {} ({} rows; {}; {:.1f} s on {} threads)\n",
+               jobs.size(), argv[2], golden.size(), build, seconds, threads);
+    return 0;
+  }
+  fmt::print("golden_engine: DRIFT — first difference: {}\n", diffs.front());
+  for (const auto& d : diffs) fmt::print("  {}\n", d);
+  fmt::print("golden_engine: {} rows of {} differ ({})\n", diffs.size(), argv[2], build);
+  return 1;
+}
