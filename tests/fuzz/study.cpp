@@ -4,12 +4,13 @@
 // it lay in a directory whose cases/ and ../cases/ are studies/cases, so that both
 // `case: cases/paper.yaml` (studies/*.yaml) and `case: ../cases/paper.yaml` (studies/*/)
 // name real case files.
+#include "runner/study.h"
+
 #include <cstdint>
 #include <filesystem>
 #include <string>
 
 #include "runner/errors.h"
-#include "runner/study.h"
 
 namespace {
 
@@ -35,9 +36,8 @@ extern "C" int LLVMFuzzerInitialize(int*, char***) {
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   try {
-    const cyclo::Study study =
-        cyclo::parse_study(std::string(reinterpret_cast<const char*>(data), size), study_path, {},
-                           kMaxJobs);
+    const cyclo::Study study = cyclo::parse_study(
+        std::string(reinterpret_cast<const char*>(data), size), study_path, {}, kMaxJobs);
     cyclo::JobSequence jobs(study);
     cyclo::Job job;
     for (long long n = 0; n < kMaxJobs && jobs.next(job); ++n) {

@@ -51,7 +51,8 @@ inline Case case_from_text(const std::map<std::string, std::string, std::less<>>
       const auto names = enum_names(T{});
       size_t i = 0;
       while (i < names.size() && names[i] != text) ++i;
-      if (i == names.size()) throw std::runtime_error(fmt::format("{}: unknown value '{}'", key, text));
+      if (i == names.size())
+        throw std::runtime_error(fmt::format("{}: unknown value '{}'", key, text));
       v = static_cast<T>(i);
     } else if constexpr (std::is_same_v<T, std::optional<double>>) {
       if (text == "null") {

@@ -1,4 +1,4 @@
-// golden_engine JOBS GOLDEN [THREADS]: runs the jobs that golden_jobs wrote with the engine
+// golden_engine JOBS GOLDEN: runs the jobs that golden_jobs wrote with the engine
 // alone and compares every row of the golden file (status, series hash, each metric) with
 // its own. The rows hold floats in shortest round-trip form, so the same text means the same
 // bits: exit 0 when every row is the same, 1 naming the first job and quantity that differ.
@@ -51,7 +51,8 @@ std::vector<Job> read_jobs(const std::string& path) {
   for (std::string line; std::getline(in, line);) {
     if (line.empty()) continue;
     const size_t space = line.find(' ');
-    if (space == std::string::npos) throw std::runtime_error(path + ": expected KEY VALUE, got " + line);
+    if (space == std::string::npos)
+      throw std::runtime_error(path + ": expected KEY VALUE, got " + line);
     if (line.starts_with("job ")) {
       finish();
       const size_t second = line.find(' ', 4);
@@ -65,7 +66,8 @@ std::vector<Job> read_jobs(const std::string& path) {
 }
 
 // The golden file's rows, in file order.
-std::vector<std::pair<std::pair<std::string, std::string>, std::string>> read_golden(const std::string& path) {
+std::vector<std::pair<std::pair<std::string, std::string>, std::string>> read_golden(
+    const std::string& path) {
   std::vector<std::pair<std::pair<std::string, std::string>, std::string>> rows;
   std::istringstream in(read_text(path));
   for (std::string line; std::getline(in, line);) {
@@ -73,7 +75,8 @@ std::vector<std::pair<std::pair<std::string, std::string>, std::string>> read_go
     std::vector<std::string> f;
     std::stringstream ss(line);
     for (std::string cell; std::getline(ss, cell, ',');) f.push_back(cell);
-    if (f.size() != 4) throw std::runtime_error(path + ": expected job,index,quantity,value, got " + line);
+    if (f.size() != 4)
+      throw std::runtime_error(path + ": expected job,index,quantity,value, got " + line);
     rows.push_back({{f[0], f[2]}, f[3]});
   }
   return rows;
@@ -81,7 +84,9 @@ std::vector<std::pair<std::pair<std::string, std::string>, std::string>> read_go
 
 // The rows of one job as `cyclo repro --golden` writes them (runner/job.cpp's statuses).
 void run(const Job& job, Rows& out) {
-  auto row = [&](const std::string& quantity, std::string value) { out[{job.id, quantity}] = std::move(value); };
+  auto row = [&](const std::string& quantity, std::string value) {
+    out[{job.id, quantity}] = std::move(value);
+  };
   try {
     const SimulationResult r = simulate(*build_model(job.value));
     row("status", r.termination == Termination::completed  ? "done"
@@ -110,8 +115,8 @@ const char* platform() {
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc < 3 || argc > 4) {
-    fmt::print(stderr, "usage: golden_engine JOBS GOLDEN [THREADS]\n");
+  if (argc != 3) {
+    fmt::print(stderr, "usage: golden_engine JOBS GOLDEN\n");
     return 2;
   }
   std::vector<Job> jobs;
@@ -123,7 +128,7 @@ int main(int argc, char** argv) {
     fmt::print(stderr, "golden_engine: {}\n", e.what());
     return 2;
   }
-  const unsigned threads = argc == 4 ? std::stoul(argv[3]) : std::max(1u, std::thread::hardware_concurrency());
+  const unsigned threads = std::max(1u, std::thread::hardware_concurrency());  // jobs at a time
 
   const auto t0 = std::chrono::steady_clock::now();
   std::vector<Rows> rows(jobs.size());
@@ -134,7 +139,8 @@ int main(int argc, char** argv) {
       for (size_t i; (i = next++) < jobs.size();) run(jobs[i], rows[i]);
     });
   for (auto& t : pool) t.join();
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   Rows now;
   std::map<std::string, long long> index;
   for (size_t i = 0; i < jobs.size(); ++i) {
@@ -147,7 +153,8 @@ int main(int argc, char** argv) {
   auto differ = [&](const std::string& job, const std::string& quantity, const std::string& want,
                     const std::string& got) {
     const auto it = index.find(job);
-    diffs.push_back(fmt::format("job {} ({}) {}: golden {}, {} {}", it == index.end() ? "?" : std::to_string(it->second),
+    diffs.push_back(fmt::format("job {} ({}) {}: golden {}, {} {}",
+                                it == index.end() ? "?" : std::to_string(it->second),
                                 job.substr(0, 16), quantity, want, platform(), got));
   };
   for (const auto& [key, value] : golden) {
@@ -162,8 +169,9 @@ int main(int argc, char** argv) {
 
   const std::string build = fmt::format("{}, {}", platform(), __VERSION__);
   if (diffs.empty()) {
-    fmt::print("golden_engine: OK — {} jobs bit-identical to {} ({} rows; {}; {:.1f} s on {} threads)\n",
-               jobs.size(), argv[2], golden.size(), build, seconds, threads);
+    fmt::print(
+        "golden_engine: OK — {} jobs bit-identical to {} ({} rows; {}; {:.1f} s on {} threads)\n",
+        jobs.size(), argv[2], golden.size(), build, seconds, threads);
     return 0;
   }
   fmt::print("golden_engine: DRIFT — first difference: {}\n", diffs.front());
