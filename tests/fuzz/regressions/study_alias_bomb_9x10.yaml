@@ -1,3 +1,4 @@
+# 9 nested levels of 10 aliases: 10^9 nodes once expanded, in 470 bytes; must be refused at once.
 study: bomb
 case: cases/paper.yaml
 sweep: [{list: [{}]}]
