@@ -10,8 +10,11 @@ CYCLO_PACKAGES=(cmake ninja-build g++ git pkg-config libeigen3-dev libsqlite3-de
   libbenchmark-dev python3 python3-numpy python3-matplotlib python3-pandas)
 
 # What only the test suite needs (tools/test installs these; tools/cyclo does not): headless
-# Chromium for tests/test_report.py.
-CYCLO_TEST_PACKAGES=(chromium chromium-driver python3-selenium)
+# Chromium for tests/test_report.py; Clang, its libFuzzer and sanitizer runtime and OpenMP
+# for the clang and fuzz presets; the aarch64 cross compiler and qemu-aarch64 for the
+# aarch64 golden check.
+CYCLO_TEST_PACKAGES=(chromium chromium-driver python3-selenium clang libclang-rt-14-dev libomp-dev
+  g++-aarch64-linux-gnu qemu-user)
 
 cyclo_as_root() {
   if [ "$(id -u)" -eq 0 ]; then "$@"; else sudo "$@"; fi
