@@ -14,7 +14,7 @@
 #include "engine/model.h"
 #include "engine/metrics.h"
 #include "engine/recording.h"
-#include "engine/sha256.h"
+#include "engine/series_hash.h"
 #include "engine/step.h"
 
 namespace cyclo {
@@ -97,9 +97,10 @@ std::string failure(const Model& m, const Recorder& rec, std::span<const std::st
 }  // namespace
 
 SeriesFingerprint series_fingerprint_method() {
-  return {"sha256-rows-1", "SHA-256",
-          "every value of every recorded row of every step (all channels, float64 "
-          "little-endian)"};
+  return {"xxh3-state-forces-1", "XXH3-128",
+          "t, the state y and every pair's stage-averaged normal force of the initial state "
+          "and of every accepted step (float64 little-endian); every channel is a function "
+          "of these"};
 }
 
 SimulationResult simulate(const Model& m, const RunControl& control) {
@@ -108,13 +109,17 @@ SimulationResult simulate(const Model& m, const RunControl& control) {
   State s(m);
   Recorder rec(m);
   MetricsAccumulator metrics(m, rec);
-  Sha256 sha;
+  SeriesHash fingerprint;
   const std::vector<std::string> names = channel_names(m);
   const int every = std::max(1, control.every);
   if (control.sink) control.sink->columns(names);
+  std::vector<double> forces(m.pairs());
   auto emit = [&] {
     const std::span<const double> row = rec.row();
-    sha.update(row.data(), row.size() * sizeof(double));
+    for (int p = 0; p < m.pairs(); ++p) forces[p] = row[rec.pair_column(p, kFn)];
+    fingerprint.update(&s.t, sizeof s.t);
+    fingerprint.update(s.y.data(), s.y.size() * sizeof(double));
+    fingerprint.update(forces.data(), forces.size() * sizeof(double));
   };
 
   SimulationResult result;
@@ -173,7 +178,7 @@ SimulationResult simulate(const Model& m, const RunControl& control) {
   result.failure_reason = reason;
   result.metrics =
       metrics.finish(result.termination == Termination::completed, s.t, s.steps, s.rejected);
-  result.series_fingerprint = sha.hex();
+  result.series_fingerprint = fingerprint.hex();
   result.wall_time =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   return result;

@@ -204,7 +204,7 @@ TEST(Determinism, SameModelSameBitsAlsoFromTwoThreads) {
   const auto model = build_model(short_case(0.02));
   const SimulationResult a = simulate(*model), b = simulate(*model);
   EXPECT_EQ(a.series_fingerprint, b.series_fingerprint);
-  EXPECT_EQ(a.series_fingerprint.size(), 64u);
+  EXPECT_EQ(a.series_fingerprint.size(), 32u);
   EXPECT_EQ(a.metrics, b.metrics);
   SimulationResult c, d;
   std::thread t1([&] { c = simulate(*model); });

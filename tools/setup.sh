@@ -7,7 +7,7 @@ CYCLO_ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 # Debian packages of every dependency (../shared/notes/debian-packages.md).
 CYCLO_PACKAGES=(cmake ninja-build g++ git pkg-config libeigen3-dev libsqlite3-dev sqlite3
   libspdlog-dev libfmt-dev libyaml-cpp-dev libgtest-dev libgmock-dev libcli11-dev
-  libbenchmark-dev python3 python3-numpy python3-matplotlib python3-pandas)
+  libbenchmark-dev libxxhash-dev python3 python3-numpy python3-matplotlib python3-pandas)
 
 # What only the test suite needs (tools/test installs these; tools/cyclo does not): headless
 # Chromium for tests/test_report.py; Clang, its libFuzzer and sanitizer runtime and OpenMP
