@@ -45,6 +45,15 @@ double timed(const std::string& command) {
   return since(t0);
 }
 
+// CPU time of this process [s]: on a shared machine the wall time varies with the load, the
+// CPU time much less (both are printed).
+double cpu_seconds() {
+  rusage use{};
+  getrusage(RUSAGE_SELF, &use);
+  return static_cast<double>(use.ru_utime.tv_sec + use.ru_stime.tv_sec) +
+         1e-6 * static_cast<double>(use.ru_utime.tv_usec + use.ru_stime.tv_usec);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -123,22 +132,25 @@ int main(int argc, char** argv) {
     }
     for (int round = 0; round < 2; ++round) {  // the second with a warm cache
       t0 = Clock::now();
+      const double cpu0 = cpu_seconds();
       auto q = c.prepare("SELECT " + sums + " FROM v_big");
       q.step();
-      std::printf("round %d: the whole view (count and sum of every column): %.2f s "
-                  "(target <= 5)\n",
-                  round + 1, since(t0));
+      std::printf("round %d: the whole view (count and sum of every column): %.2f s, CPU "
+                  "%.2f s (target <= 5)\n",
+                  round + 1, since(t0), cpu_seconds() - cpu0);
     }
     for (int round = 0; round < 2; ++round) {
       t0 = Clock::now();
+      const double cpu0 = cpu_seconds();
       auto q = c.prepare(
           "SELECT profile_points AS N, avg(torque_out_p2p) AS ripple_p2p, avg(torque_out_std) "
           "AS ripple_std, count(*) AS jobs FROM v_big WHERE status = 'done' GROUP BY N ORDER "
           "BY N");
       long long groups = 0;
       while (q.step()) ++groups;
-      std::printf("round %d: README query 2 (GROUP BY N, %lld groups): %.2f s (target <= 1)\n",
-                  round + 1, groups, since(t0));
+      std::printf("round %d: README query 2 (GROUP BY N, %lld groups): %.2f s, CPU %.2f s "
+                  "(target <= 1)\n",
+                  round + 1, groups, since(t0), cpu_seconds() - cpu0);
     }
   }
   const std::string flat = (dir / "cyclo-bench-flat.db").string();
@@ -177,9 +189,12 @@ int main(int argc, char** argv) {
     int status = 0;
     rusage use{};
     wait4(dry, &status, 0, &use);
-    std::printf("cyclo run --dry-run of a new 10^6-job study: %.1f s (target <= 5), peak memory "
-                "%.0f MB (target <= 500)\n",
-                since(t0), static_cast<double>(use.ru_maxrss) / 1024);
+    std::printf("cyclo run --dry-run of a new 10^6-job study: %.1f s, CPU %.1f s (target <= 5), "
+                "peak memory %.0f MB (target <= 500)\n",
+                since(t0),
+                static_cast<double>(use.ru_utime.tv_sec + use.ru_stime.tv_sec) +
+                    1e-6 * static_cast<double>(use.ru_utime.tv_usec + use.ru_stime.tv_usec),
+                static_cast<double>(use.ru_maxrss) / 1024);
     // A real run: the time until its first claim (taken as a job is dispatched).
     t0 = Clock::now();
     const pid_t run = fork();
