@@ -25,7 +25,7 @@ CYCLO_ENUM_NAMES(Integrator, "rk2", "rk2_midpoint", "rk4", "dopri5")
 
 bool is_later_key(std::string_view key) {
   static constexpr std::string_view kLater[] = {
-      "",  // (none yet)
+      "profile.circle3_precision",  // the paper's numerics (issue 15)
   };
   for (std::string_view k : kLater)
     if (k == key) return true;

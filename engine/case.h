@@ -65,7 +65,8 @@ struct ProfileOptions {
   double bisection_tol = 1.0e-5;                       // eq. 15, in t [rad]
   CurvatureMethod curvature = CurvatureMethod::fd;     // eq. 3 with eqs. 4-7
   double fd_step = 1.0e-2;                             // h [rad]
-  Precision fd_precision = Precision::double_;         // single: eqs. 4-7 in float
+  Precision fd_precision = Precision::double_;         // single: eqs. 1, 4-7 in float
+  Precision circle3_precision = Precision::double_;    // single: eqs. 17-19 in float
 };
 
 struct BodyOptions {
@@ -201,6 +202,7 @@ void for_each_key(Case_& c, F&& f) {
   f("profile.curvature", p.curvature);
   f("profile.fd_step", p.fd_step);
   f("profile.fd_precision", p.fd_precision);
+  f("profile.circle3_precision", p.circle3_precision);
   auto& b = c.bodies;
   f("bodies.input_shaft.mass", b.input_shaft.mass);
   f("bodies.input_shaft.inertia", b.input_shaft.inertia);

@@ -64,28 +64,45 @@ struct Derivatives {
   double dx, dy, ddx, ddy;
 };
 
-// Eqs. 4-7 with x(t), x(t +- h) from eq. 1 in double, rounded to Real before the
-// differences: Real = float is Fortran's default REAL of the paper's code (eq. 3 is then
-// evaluated in double from the rounded derivatives).
-template <class Real>
+// Eqs. 4-7 in double: x(t), x(t +- h) from eq. 1, their central differences.
 Derivatives central_differences(const WheelGeometry& w, double t, double h) {
   const Point m = eq1_point(w, t - h), c = eq1_point(w, t), p = eq1_point(w, t + h);
-  const Real hr = static_cast<Real>(h);
-  auto first = [&](double minus, double plus) {
-    return static_cast<double>((static_cast<Real>(plus) - static_cast<Real>(minus)) /
-                               (Real(2) * hr));
-  };
-  auto second = [&](double minus, double mid, double plus) {
-    return static_cast<double>(
-        (static_cast<Real>(plus) - Real(2) * static_cast<Real>(mid) + static_cast<Real>(minus)) /
-        (hr * hr));
-  };
-  return {first(m.x, p.x), first(m.y, p.y), second(m.x, c.x, p.x), second(m.y, c.y, p.y)};
+  return {(p.x - m.x) / (2.0 * h), (p.y - m.y) / (2.0 * h), (p.x - 2.0 * c.x + m.x) / (h * h),
+          (p.y - 2.0 * c.y + m.y) / (h * h)};
+}
+
+// Eqs. 1 and 4-7 all in float, as the paper's Fortran with default REAL computes them
+// (MODEL.md §3, §10): the parameter t +- h, the trigonometric terms (float(dm::f(double))),
+// eq. 1's sums and the differences. Eq. 3 then takes the rounded derivatives in double.
+float fsin(float x) { return static_cast<float>(dm::sin(x)); }
+float fcos(float x) { return static_cast<float>(dm::cos(x)); }
+float fatan(float x) { return static_cast<float>(dm::atan(x)); }
+
+struct FloatPoint {
+  float x, y;
+};
+
+FloatPoint eq1_point_float(const WheelGeometry& w, float t) {
+  const float pitch = static_cast<float>(w.pitch), e = static_cast<float>(w.e);
+  const float offset = static_cast<float>(w.offset), m = static_cast<float>(w.m);
+  const float zs_t = static_cast<float>(w.z_s) * t, zk_t = static_cast<float>(w.z_k) * t;
+  const float gamma = fatan(fsin(zs_t) / (1.0f / m + fcos(zs_t)));
+  const float phi = t + gamma;
+  return {pitch * fcos(t) + e * fcos(zk_t) - offset * fcos(phi),
+          pitch * fsin(t) + e * fsin(zk_t) - offset * fsin(phi)};
+}
+
+Derivatives central_differences_float(const WheelGeometry& w, double t, double h) {
+  const float tf = static_cast<float>(t), hf = static_cast<float>(h);
+  const FloatPoint m = eq1_point_float(w, tf - hf), c = eq1_point_float(w, tf),
+                   p = eq1_point_float(w, tf + hf);
+  return {(p.x - m.x) / (2.0f * hf), (p.y - m.y) / (2.0f * hf),
+          (p.x - 2.0f * c.x + m.x) / (hf * hf), (p.y - 2.0f * c.y + m.y) / (hf * hf)};
 }
 
 Derivatives fd_derivatives(const WheelGeometry& w, double t, double h, Precision precision) {
-  return precision == Precision::single ? central_differences<float>(w, t, h)
-                                        : central_differences<double>(w, t, h);
+  return precision == Precision::single ? central_differences_float(w, t, h)
+                                        : central_differences(w, t, h);
 }
 
 double speed(double dx, double dy) {
@@ -232,33 +249,53 @@ double method_radius(const WheelProfile& out, const ProfileOptions& p, int i) {
     case CurvatureMethod::circle3: {
       const int prev = (i + n - 1) % n, next = (i + 1) % n;
       return curvature_radius_circle3(out.x[prev], out.y[prev], out.x[i], out.y[i], out.x[next],
-                                      out.y[next]);
+                                      out.y[next], p.circle3_precision);
     }
   }
   return 0.0;
 }
 
 // Gauss elimination with partial pivoting of the augmented 3x3 system m (as the paper's
-// Fortran); false when it is singular.
-bool gauss_solve(double m[3][4], double x[3]) {
+// Fortran), in Real arithmetic; false when it is singular.
+template <class Real>
+bool gauss_solve(Real m[3][4], Real x[3]) {
   for (int col = 0; col < 3; ++col) {
     int pivot = col;
     for (int r = col + 1; r < 3; ++r) {
       if (std::abs(m[r][col]) > std::abs(m[pivot][col])) pivot = r;
     }
-    if (m[pivot][col] == 0.0) return false;
+    if (m[pivot][col] == Real(0)) return false;
     std::swap(m[col], m[pivot]);
     for (int r = col + 1; r < 3; ++r) {
-      const double f = m[r][col] / m[col][col];
+      const Real f = m[r][col] / m[col][col];
       for (int k = col; k < 4; ++k) m[r][k] -= f * m[col][k];
     }
   }
   for (int r = 2; r >= 0; --r) {
-    double sum = m[r][3];
+    Real sum = m[r][3];
     for (int k = r + 1; k < 3; ++k) sum -= m[r][k] * x[k];
     x[r] = sum / m[r][r];
   }
   return true;
+}
+
+// Eqs. 17-19 and the side test in Real arithmetic on the points rounded to Real.
+template <class Real>
+double circle3(double x0d, double y0d, double x1d, double y1d, double x2d, double y2d) {
+  const Real x0 = static_cast<Real>(x0d), y0 = static_cast<Real>(y0d);
+  const Real x1 = static_cast<Real>(x1d), y1 = static_cast<Real>(y1d);
+  const Real x2 = static_cast<Real>(x2d), y2 = static_cast<Real>(y2d);
+  // Eq. 18 as written, in absolute coordinates.
+  Real m[3][4] = {{2 * x0, 2 * y0, 1, -(x0 * x0 + y0 * y0)},
+                  {2 * x1, 2 * y1, 1, -(x1 * x1 + y1 * y1)},
+                  {2 * x2, 2 * y2, 1, -(x2 * x2 + y2 * y2)}};
+  Real abc[3];
+  if (!gauss_solve(m, abc)) return std::numeric_limits<double>::infinity();  // collinear
+  // Eq. 19; the centre on the right of the chord 0 -> 2 means a concave (negative) radius.
+  const Real xc = -abc[0], yc = -abc[1];
+  const Real r = std::sqrt(std::max(Real(0), xc * xc + yc * yc - abc[2]));
+  const Real side = (x2 - x0) * (yc - y1) - (y2 - y0) * (xc - x1);
+  return side < Real(0) ? -static_cast<double>(r) : static_cast<double>(r);
 }
 
 }  // namespace
@@ -297,18 +334,10 @@ double curvature_radius_fd(const WheelGeometry& w, double t, double h, Precision
   return curvature_radius(d.dx, d.dy, d.ddx, d.ddy);
 }
 
-double curvature_radius_circle3(double x0, double y0, double x1, double y1, double x2, double y2) {
-  // Eq. 18 as written, in absolute coordinates.
-  double m[3][4] = {{2 * x0, 2 * y0, 1, -(x0 * x0 + y0 * y0)},
-                    {2 * x1, 2 * y1, 1, -(x1 * x1 + y1 * y1)},
-                    {2 * x2, 2 * y2, 1, -(x2 * x2 + y2 * y2)}};
-  double abc[3];
-  if (!gauss_solve(m, abc)) return std::numeric_limits<double>::infinity();  // collinear
-  // Eq. 19; the centre on the right of the chord 0 -> 2 means a concave (negative) radius.
-  const double xc = -abc[0], yc = -abc[1];
-  const double r = std::sqrt(std::max(0.0, xc * xc + yc * yc - abc[2]));
-  const double side = (x2 - x0) * (yc - y1) - (y2 - y0) * (xc - x1);
-  return side < 0.0 ? -r : r;
+double curvature_radius_circle3(double x0, double y0, double x1, double y1, double x2, double y2,
+                                Precision precision) {
+  return precision == Precision::single ? circle3<float>(x0, y0, x1, y1, x2, y2)
+                                        : circle3<double>(x0, y0, x1, y1, x2, y2);
 }
 
 double bound_radius(double R, double r_max) {
@@ -354,6 +383,7 @@ ProfileSummary summarize(const WheelProfile& profile) {
     sum.spacing_max = std::max(sum.spacing_max, chord);
     concave += profile.R[i] < 0.0;
     sum.bounded_points += profile.bounded[i];
+    sum.wrong_sign += (profile.R[i] < 0.0) != (profile.R_exact[i] < 0.0);
   }
   sum.concave_share = n > 0 ? static_cast<double>(concave) / n : 0.0;
   return sum;

@@ -35,12 +35,14 @@ CurvePoint curve_point(const WheelGeometry& w, double t);
 double curvature_radius(double dx, double dy, double ddx, double ddy);
 // Eq. 3 with the exact derivatives of eq. 1.
 double curvature_radius_exact(const WheelGeometry& w, double t);
-// Eq. 3 with the central differences of eqs. 4-7, step h [rad], in double or in single
-// precision (Fortran's default REAL).
+// Eq. 3 with the central differences of eqs. 4-7, step h [rad], in double or with eqs. 1 and
+// 4-7 all in single precision, t +- h included (Fortran's default REAL; MODEL.md §3).
 double curvature_radius_fd(const WheelGeometry& w, double t, double h, Precision precision);
 // Eqs. 17-19: radius of the circle through three consecutive points, signed: negative when
-// the centre lies on the outer (right-hand) side of the counter-clockwise curve.
-double curvature_radius_circle3(double x0, double y0, double x1, double y1, double x2, double y2);
+// the centre lies on the outer (right-hand) side of the counter-clockwise curve. single: the
+// points rounded to float, the solve and the side test in float (MODEL.md §3, §10).
+double curvature_radius_circle3(double x0, double y0, double x1, double y1, double x2, double y2,
+                                Precision precision);
 // |R| bounded by r_max, sign kept (MODEL.md §3).
 double bound_radius(double R, double r_max);
 
@@ -67,6 +69,7 @@ struct ProfileSummary {
   double spacing_max = 0.0;      // m
   double concave_share = 0.0;    // share of points with R < 0
   int bounded_points = 0;        // points whose |R| was bounded
+  int wrong_sign = 0;            // points whose R is concave where R_exact is convex, or back
 };
 ProfileSummary summarize(const WheelProfile& profile);
 

@@ -450,8 +450,15 @@ bool left_out(std::string_view key, const T& member) {
   return at_default;
 }
 
-// "@2" tags of values whose meaning changed after identity format 1 (none yet).
-std::string meaning_tags(const Case&) { return ""; }
+// Tags of values whose meaning changed after identity format 1, so that only the jobs
+// using them get new ids.
+std::string meaning_tags(const Case& c) {
+  std::string tags;
+  // Since issue 15 single means all of eqs. 1 and 4-7 in float, t +- h included (before: the
+  // sampled coordinates only).
+  if (c.profile.fd_precision == Precision::single) tags += "\nprofile.fd_precision: single@2";
+  return tags;
+}
 
 }  // namespace
 

@@ -36,11 +36,11 @@ int run_profile(const ProfileArgs& a) {
   spdlog::info(
       "profile: {} points ({}, curvature {}), length {:.6f} m; spacing {:.4g}..{:.4g} m "
       "({:+.2f}% / {:+.2f}% of L/N); concave {:.1f}% of points; {} points with |R| bounded "
-      "to {} m",
+      "to {} m; {} points with the wrong sign (R concave where R_exact is convex, or back)",
       s.points, enum_name(c.profile.discretization), enum_name(c.profile.curvature), s.length,
       s.spacing_min, s.spacing_max, 100 * (s.spacing_min / mean - 1),
       100 * (s.spacing_max / mean - 1), 100 * s.concave_share, s.bounded_points,
-      c.stiffness.r_max);
+      c.stiffness.r_max, s.wrong_sign);
   return 0;
 }
 

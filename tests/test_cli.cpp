@@ -192,6 +192,35 @@ TEST(Cli, ProfileWritesOneRowPerPointWithItsColumns) {
   EXPECT_NEAR(r_max, 0.0608, 2e-6);
 }
 
+// The summary counts the points whose R has the other sign than R_exact: the CSV's count.
+// The three-point circle in float at N = 16 000 loses about 712 (MODEL.md §3).
+TEST(Cli, ProfileReportsThePointsWithTheWrongSign) {
+  const std::string parametric =
+      std::string(CYCLO_SOURCE_DIR) + "/studies/cases/paper_parametric.yaml";
+  const std::string csv = testing::TempDir() + "/cyclo-profile-signs.csv";
+  const Output o = run_cyclo("profile " + parametric +
+                             " --set profile.points=16000 --set profile.circle3_precision=single -o " + csv);
+  ASSERT_EQ(o.code, 0) << o.out;
+  const size_t at = o.out.find(" points with the wrong sign");
+  ASSERT_NE(at, std::string::npos) << o.out;
+  const size_t start = o.out.rfind(' ', at - 1) + 1;
+  const int reported = std::stoi(o.out.substr(start, at - start));
+  FILE* f = fopen(csv.c_str(), "r");
+  ASSERT_NE(f, nullptr);
+  char line[512];
+  ASSERT_NE(fgets(line, sizeof line, f), nullptr);  // the header
+  int wrong = 0;
+  while (fgets(line, sizeof line, f)) {
+    int i;
+    double t, x, y, s, R, R_exact;
+    ASSERT_EQ(sscanf(line, "%d,%lf,%lf,%lf,%lf,%lf,%lf", &i, &t, &x, &y, &s, &R, &R_exact), 7) << line;
+    wrong += (R < 0) != (R_exact < 0);
+  }
+  fclose(f);
+  EXPECT_EQ(reported, wrong);
+  EXPECT_NEAR(wrong, 712, 71);
+}
+
 // A result that cannot be written is an error, not a silent exit 0 (stdout on a full disk).
 TEST(Cli, AFullStandardOutputIsAnError) {
   const std::string demo = std::string(CYCLO_SOURCE_DIR) + "/studies/demo.yaml";

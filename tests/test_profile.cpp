@@ -494,6 +494,65 @@ TEST(Curvature, FdSinglePrecisionFailsAtSmallStep) {
             1.1 * max_rel_error(fd(1e-2, Precision::double_)));
 }
 
+// Eqs. 1 and 4-7 all in float (MODEL.md §3, §10), written again here with libm's sin, cos
+// and atan rounded to float: t +- h, eq. 1's sums and the differences in float.
+double fd_single_reference(const WheelGeometry& w, double t, double h) {
+  auto eq1 = [&](float u) {
+    auto fs = [](float x) { return static_cast<float>(std::sin(static_cast<double>(x))); };
+    auto fc = [](float x) { return static_cast<float>(std::cos(static_cast<double>(x))); };
+    const float zs = static_cast<float>(w.z_s) * u, zk = static_cast<float>(w.z_k) * u;
+    const float gamma = static_cast<float>(
+        std::atan(static_cast<double>(fs(zs) / (1.0f / static_cast<float>(w.m) + fc(zs)))));
+    const float pitch = static_cast<float>(w.pitch), e = static_cast<float>(w.e);
+    const float off = static_cast<float>(w.offset);
+    return std::pair{pitch * fc(u) + e * fc(zk) - off * fc(u + gamma),
+                     pitch * fs(u) + e * fs(zk) - off * fs(u + gamma)};
+  };
+  const float tf = static_cast<float>(t), hf = static_cast<float>(h);
+  const auto [xm, ym] = eq1(tf - hf);
+  const auto [xc, yc] = eq1(tf);
+  const auto [xp, yp] = eq1(tf + hf);
+  return curvature_radius((xp - xm) / (2.0f * hf), (yp - ym) / (2.0f * hf),
+                          (xp - 2.0f * xc + xm) / (hf * hf), (yp - 2.0f * yc + ym) / (hf * hf));
+}
+
+TEST(Curvature, FdSingleComputesEverythingInFloat) {
+  const WheelProfile w = build(options(Discretization::parametric, CurvatureMethod::analytic));
+  for (double h : {1e-4, 1e-2}) {
+    int same = 0, wrong = 0;
+    for (int i = 0; i < w.size(); ++i) {
+      const double R = curvature_radius_fd(w.geometry, w.t[i], h, Precision::single);
+      same += R == fd_single_reference(w.geometry, w.t[i], h);
+      wrong += (R < 0) != (w.R_exact[i] < 0);
+    }
+    std::printf("fd single, h = %g: %d of 4000 equal to the float reference, %d wrong signs\n",
+                h, same, wrong);
+    // libm's and cyclo's sin differ by an ulp of a double at most: rounded to float they part
+    // only where the double lies that close to a rounding boundary, about once in 2^29.
+    EXPECT_GE(same, 3990) << h;
+    // At h = 1e-4 a quarter of the points lose their sign: about 1000 of 4000 (MODEL.md §3),
+    // twice as many as rounding only the sampled coordinates gave (515 here).
+    if (h == 1e-4) {
+      EXPECT_GE(wrong, 900);
+      EXPECT_LE(wrong, 1130);
+    }
+  }
+}
+
+// The three-point circle in float (eqs. 17-19 on eq. 1's points rounded to float) loses its
+// sign at dense N, the paper's "non-convergent for dense discretization": counts measured
+// with patched copies of the engine before the option existed (712 and 22 513).
+TEST(Curvature, Circle3InFloatLosesTheSignAtDenseN) {
+  for (const auto& [n, measured] : {std::pair{4000, 0}, {16000, 712}, {64000, 22513}}) {
+    ProfileOptions p = options(Discretization::parametric, CurvatureMethod::circle3, n);
+    EXPECT_EQ(summarize(build(p)).wrong_sign, 0) << n;  // double
+    p.circle3_precision = Precision::single;
+    const int wrong = summarize(build(p)).wrong_sign;
+    std::printf("circle3 in float, N = %d: %d wrong signs\n", n, wrong);
+    EXPECT_NEAR(wrong, measured, 0.1 * measured) << n;
+  }
+}
+
 TEST(Curvature, Circle3ConvergesWithN) {
   std::vector<double> errors;
   for (int n : {1000, 4000, 16000}) {
@@ -628,9 +687,12 @@ TEST(Curvature, Circle3OfAKnownCircle) {
   // Three points of a circle of radius 2 about (1, -1), counter-clockwise: convex.
   auto at = [](double a) { return Vec{1 + 2 * std::cos(a), -1 + 2 * std::sin(a)}; };
   const Vec a = at(0.1), b = at(0.3), c = at(0.6);
-  EXPECT_NEAR(curvature_radius_circle3(a.x, a.y, b.x, b.y, c.x, c.y), 2.0, 1e-12);
-  EXPECT_NEAR(curvature_radius_circle3(c.x, c.y, b.x, b.y, a.x, a.y), -2.0, 1e-12);
-  EXPECT_TRUE(std::isinf(curvature_radius_circle3(0, 0, 1, 1, 2, 2)));
+  // In float the points move by 1e-7, the radius by that over the squared angle spanned.
+  for (const auto& [precision, tol] : {std::pair{Precision::double_, 1e-12}, {Precision::single, 1e-5}}) {
+    EXPECT_NEAR(curvature_radius_circle3(a.x, a.y, b.x, b.y, c.x, c.y, precision), 2.0, tol);
+    EXPECT_NEAR(curvature_radius_circle3(c.x, c.y, b.x, b.y, a.x, a.y, precision), -2.0, tol);
+    EXPECT_TRUE(std::isinf(curvature_radius_circle3(0, 0, 1, 1, 2, 2, precision)));
+  }
 }
 
 // ---------------------------------------------------------------- undercut, summary
@@ -657,6 +719,7 @@ TEST(Summary, CountsClosingChordAndShares) {
   w.x = {0, 1, 2};
   w.y = {0, 0, 0};  // chords 1, 1 and the closing one, 2
   w.R = {-1.0, 0.5, 0.2};
+  w.R_exact = {-1.1, -0.4, 0.3};  // the second point has the wrong sign
   w.bounded = {0, 1, 0};
   w.length = 4;
   const ProfileSummary s = summarize(w);
@@ -666,6 +729,7 @@ TEST(Summary, CountsClosingChordAndShares) {
   EXPECT_EQ(s.spacing_max, 2);
   EXPECT_DOUBLE_EQ(s.concave_share, 1.0 / 3);
   EXPECT_EQ(s.bounded_points, 1);
+  EXPECT_EQ(s.wrong_sign, 1);
 
   const WheelProfile p = build(ProfileOptions{});
   const auto c = chords(p);
@@ -673,6 +737,7 @@ TEST(Summary, CountsClosingChordAndShares) {
   EXPECT_EQ(paper_summary.points, 4000);
   EXPECT_EQ(paper_summary.spacing_min, *std::min_element(c.begin(), c.end()));
   EXPECT_EQ(paper_summary.spacing_max, *std::max_element(c.begin(), c.end()));
+  EXPECT_EQ(paper_summary.wrong_sign, 10);  // next to the inflection points, at h = 1e-2
 }
 
 }  // namespace

@@ -539,7 +539,9 @@ TEST(JobIdentity, IdsOfCycloZeroOneStay) {
   for (std::string line; std::getline(ids, line);) stored.insert(line);
   EXPECT_EQ(fixture, stored);
   // The nightly study: by index, but for the jobs whose meaning changed.
-  const std::map<long long, std::string> changed_meaning = {};
+  const std::map<long long, std::string> changed_meaning = {
+      {1, "profile.fd_precision: single computes all of eqs. 1 and 4-7 in float since issue 15, "
+          "t +- h included"}};
   const auto now = ids_of(load_study((src / "studies/nightly/nightly.yaml").string()));
   std::ifstream nightly(src / "tests/fixtures/nightly_job_ids.csv");
   int compared = 0;

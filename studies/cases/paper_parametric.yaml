@@ -14,7 +14,8 @@ profile:
   bisection_tol: 1.0e-5        # eq. 15 [rad]
   curvature: circle3           # circle3 | fd | analytic
   fd_step: 1.0e-2              # h, in the parameter t [rad]
-  fd_precision: double         # double | single (eqs. 4-7 in float, as Fortran REAL)
+  fd_precision: double         # double | single (eqs. 1, 4-7 in float, t +- h too, as Fortran REAL)
+  circle3_precision: double    # double | single (eqs. 17-19 in float)
 bodies:                        # paper Table 3: mass [kg], inertia [kg m^2]
   input_shaft:  {mass: 0.2341, inertia: 1.846e-6}
   output_shaft: {mass: 1.6345, inertia: 1.373e-4}
