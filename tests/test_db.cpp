@@ -124,19 +124,21 @@ TEST(ResultsDb, NewFileHasTheSchemaVersionAndWal) {
   EXPECT_EQ(scalar(c, "PRAGMA application_id"), 0x6379636c);
   EXPECT_EQ(text_of(c, "PRAGMA journal_mode"), "wal");
   for (const char* table :
-       {"studies", "jobs", "provenance", "study_jobs", "parameters", "metrics", "timeseries",
-        "claims", "metric_definitions", "metric_sets", "series_fingerprints", "cases", "keys"})
+       {"studies", "jobs", "provenance", "study_jobs", "timeseries", "claims",
+        "metric_definitions", "metric_sets", "series_fingerprints", "cases"})
     EXPECT_EQ(scalar(c, fmt::format("SELECT count(*) FROM sqlite_schema WHERE type = 'table' "
                                     "AND name = '{}'",
                                     table)),
               1)
         << table;
-  // Every metric of the engine's table is a registered definition with its column.
+  // Every metric of the engine's table is a registered definition with its column m_NAME
+  // in the jobs table, after the job's own columns.
   EXPECT_EQ(scalar(c, "SELECT count(*) FROM metric_definitions"),
             static_cast<long long>(kMetrics.size()));
-  std::vector<std::string> expected = {"job"};
-  expected.insert(expected.end(), kMetrics.begin(), kMetrics.end());
-  EXPECT_EQ(column_names(c, "metrics"), expected);
+  const std::vector<std::string> columns = column_names(c, "jobs");
+  ASSERT_GE(columns.size(), kMetrics.size());
+  for (size_t k = 0; k < kMetrics.size(); ++k)
+    EXPECT_EQ(columns[columns.size() - kMetrics.size() + k], "m_" + kMetrics[k]);
   EXPECT_EQ(text_of(c, "SELECT name FROM series_fingerprints"), series_fingerprint_method().name);
 }
 
@@ -209,7 +211,7 @@ TEST(ResultsDb, HostileNamesCannotChangeTheSql) {
   ASSERT_TRUE(q.step());
   EXPECT_EQ(q.real(0), 0.5);
   EXPECT_EQ(scalar(db.connection(), "SELECT count(*) FROM jobs"), 1);
-  EXPECT_EQ(scalar(db.connection(), "SELECT count(*) FROM metrics"), 1);
+  EXPECT_EQ(scalar(db.connection(), "SELECT count(*) FROM jobs WHERE m_steps IS NOT NULL"), 1);
 }
 
 TEST(ResultsDb, ParameterValuesKeepTheirTypeAndBits) {
@@ -259,7 +261,7 @@ TEST(ResultsDb, AResultBeatsAFailureAndIsReplacedOnlyWhenAsked) {
   EXPECT_EQ(db.store(other, test_provenance(), kMe), StoreOutcome::stored);
   EXPECT_EQ(scalar(c, "SELECT torque_out_mean FROM v_s WHERE idx = 0"), 2 + 3);
 
-  EXPECT_EQ(scalar(c, "SELECT count(*) FROM metrics"), 1);
+  EXPECT_EQ(scalar(c, "SELECT count(*) FROM jobs WHERE metric_set IS NOT NULL"), 1);
   EXPECT_EQ(scalar(c, "SELECT count(*) FROM jobs WHERE failure_reason IS NULL"), 2);
   EXPECT_EQ(scalar(c, "SELECT count(*) FROM provenance"), 1);
   const auto done = db.job_state(jobs[0].id), pending = db.job_state(jobs[1].id);
@@ -318,7 +320,7 @@ TEST(ResultsDb, StoreOfAJobNeverLinkedIsRefused) {
   TempDir dir;
   ResultsDb db(dir.file("r.db"), Access::create, defs());
   EXPECT_THROW(db.store(make_result(make_job(0, 1.0), 1.0), test_provenance(), kMe), sql::Error);
-  EXPECT_EQ(scalar(db.connection(), "SELECT count(*) FROM metrics"), 0);
+  EXPECT_EQ(scalar(db.connection(), "SELECT count(*) FROM jobs"), 0);
 }
 
 TEST(ResultsDb, AnotherDefinitionNeedsReplaceWhichRelinks) {
@@ -397,7 +399,7 @@ TEST(ResultsDb, ChangedMetricDefinitionsMarkOlderJobsStale) {
                       "torque_out_kurtosis IS NULL"),
             2);
   EXPECT_EQ(scalar(c, "SELECT torque_out_mean FROM v_s WHERE idx = 0"), 1 + 3);
-  EXPECT_EQ(scalar(c, "SELECT speed_ratio FROM metrics"), 1 + 2);  // the old value, kept
+  EXPECT_EQ(scalar(c, "SELECT m_speed_ratio FROM jobs WHERE id = 1"), 1 + 2);  // the old value, kept
   EXPECT_TRUE(db.job_state(jobs[0].id)->stale_metrics);
   // Its recomputation under the new definitions is current again.
   JobResult r = make_result(jobs[0], 5.0);
@@ -593,9 +595,8 @@ TEST(ResultsDb, SurvivesSigkillDuringWrites) {
     auto& c = db.connection();
     EXPECT_EQ(text_of(c, "PRAGMA integrity_check"), "ok");
     EXPECT_GT(scalar(c, "SELECT count(*) FROM jobs WHERE status = 'done'"), 0);
-    EXPECT_EQ(scalar(c, "SELECT count(*) FROM jobs WHERE status = 'done' AND ((SELECT "
-                        "count(*) FROM metrics WHERE job = id) != 1 OR (SELECT length(data) "
-                        "FROM timeseries WHERE job = id) != 8 * 4 * 2000)"),
+    EXPECT_EQ(scalar(c, "SELECT count(*) FROM jobs j WHERE status = 'done' AND (m_steps IS NULL "
+                        "OR (SELECT length(data) FROM timeseries WHERE job = j.id) != 8 * 4 * 2000)"),
               0);
   }
 }
@@ -774,9 +775,9 @@ TEST(SchemaOne, MigratesWithNothingLostAndResumesWithNothingToRun) {
   // The same rows, read through schema 2's keys.
   std::vector<std::string> metrics2;
   for (const std::string& name : kMetrics)
-    for (const auto& r : rows(c, fmt::format("SELECT j.hash, '{0}', m.{1} FROM metrics m JOIN "
-                                             "jobs j ON j.id = m.job",
-                                             name, sql::quote_identifier(name))))
+    for (const auto& r : rows(c, fmt::format("SELECT hash, '{0}', {1} FROM jobs WHERE "
+                                             "metric_set IS NOT NULL",
+                                             name, sql::quote_identifier("m_" + name))))
       metrics2.push_back(r);
   std::sort(metrics2.begin(), metrics2.end());
   std::sort(metrics1.begin(), metrics1.end());
@@ -787,9 +788,12 @@ TEST(SchemaOne, MigratesWithNothingLostAndResumesWithNothingToRun) {
   EXPECT_EQ(rows(c, "SELECT s.name, sj.idx, j.hash FROM study_jobs sj JOIN studies s ON s.id = "
                     "sj.study JOIN jobs j ON j.id = sj.job ORDER BY s.name, sj.idx"),
             links1);
-  EXPECT_EQ(rows(c, "SELECT j.hash, k.name, p.value, typeof(p.value) FROM parameters p JOIN jobs "
-                    "j ON j.id = p.job JOIN keys k ON k.id = p.key ORDER BY j.hash, k.name"),
-            params1);
+  // The swept values: the view's columns (contact.damping, profile.points).
+  std::vector<std::string> params2 = rows(
+      c, "SELECT job, 'contact.damping', contact_damping, typeof(contact_damping) FROM "
+         "v_schema1_fixture UNION ALL SELECT job, 'profile.points', profile_points, "
+         "typeof(profile_points) FROM v_schema1_fixture ORDER BY 1, 2");
+  EXPECT_EQ(params2, params1);
   EXPECT_EQ(rows(c, "SELECT name, description, yaml_text, sets_json, case_text, "
                     "definition_sha256, swept_json, created FROM studies ORDER BY name"),
             studies1);
@@ -865,6 +869,52 @@ TEST(Connection, MemoryModeMakesNoFile) {
   }
   fs::current_path(cwd);
   EXPECT_TRUE(fs::is_empty(dir.file("")));
+}
+
+}  // namespace
+}  // namespace cyclo
+
+namespace cyclo {
+namespace {
+
+// A schema-1 database merges with a schema-2 one into a new file (the old one is read as
+// it is); into a schema-1 output the merge is refused, naming what to do.
+TEST(SchemaOne, MergesWithASchemaTwoDatabase) {
+  Fixture f;
+  const std::string before = file_bytes(f.db);
+  const std::string other = f.dir.file("other.db");
+  {
+    ResultsDb db(other, Access::create, defs());
+    put(db, make_study("s"), make_jobs(2));
+    db.store(make_result(make_jobs(2)[0], 1.0), test_provenance(), kMe);
+  }
+  const std::string out = f.dir.file("out.db");
+  const test::Output o = test::run_cyclo("merge " + out + " " + f.db + " " + other);
+  ASSERT_EQ(o.code, 0) << o.out;
+  EXPECT_TRUE(file_bytes(f.db) == before);
+  sql::Connection c(out, sql::Open::read_only);
+  EXPECT_EQ(scalar(c, "SELECT count(*) FROM v_schema1_fixture WHERE status = 'done'"), 4);
+  EXPECT_EQ(scalar(c, "SELECT count(*) FROM v_s"), 2);
+  EXPECT_EQ(rows(c, "SELECT job FROM v_schema1_fixture ORDER BY job"), f.ids());
+  const test::Output into = test::run_cyclo("merge " + f.db + " " + other);
+  EXPECT_EQ(into.code, 2) << into.out;
+  EXPECT_NE(into.out.find("cyclo migrate " + f.db), std::string::npos) << into.out;
+  EXPECT_TRUE(file_bytes(f.db) == before);
+}
+
+// repro re-runs a database's jobs on the executor of `run`, without claims: it writes
+// nothing into the database it checks.
+TEST(SchemaOne, ReproWritesNothingIntoTheDatabaseItChecks) {
+  Fixture f;
+  ASSERT_EQ(test::run_cyclo("migrate " + f.db).code, 0);
+  { sql::Connection c(f.db, sql::Open::read_write); c.exec("PRAGMA wal_checkpoint(TRUNCATE)"); }
+  const std::string before = file_bytes(f.db);
+  const auto mtime = fs::last_write_time(f.db);
+  const test::Output o = test::run_cyclo("repro --db " + f.db + " -j 2");
+  EXPECT_TRUE(o.code == 0 || o.code == 1) << o.out;  // no drift, or drift: never a write
+  EXPECT_TRUE(file_bytes(f.db) == before);
+  EXPECT_EQ(fs::last_write_time(f.db), mtime);
+  EXPECT_TRUE(!fs::exists(f.db + "-wal") || fs::file_size(f.db + "-wal") == 0);
 }
 
 }  // namespace
