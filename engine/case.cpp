@@ -21,11 +21,14 @@ CYCLO_ENUM_NAMES(ContactSearch, "window", "brute", "exact")
 CYCLO_ENUM_NAMES(StiffnessModel, "hertz", "constant")
 CYCLO_ENUM_NAMES(Ramp, "cubic", "linear")
 CYCLO_ENUM_NAMES(Integrator, "rk2", "rk2_midpoint", "rk4", "dopri5")
+CYCLO_ENUM_NAMES(DriftControl, "none", "projection")
 #undef CYCLO_ENUM_NAMES
 
 bool is_later_key(std::string_view key) {
   static constexpr std::string_view kLater[] = {
       "profile.circle3_precision",  // the paper's numerics (issue 15)
+      "solver.state_precision",
+      "solver.drift_control",
   };
   for (std::string_view k : kLater)
     if (k == key) return true;
@@ -193,6 +196,10 @@ std::vector<CaseProblem> validate(const Case& c) {
                            v.t_end / v.dt_min, v.dt_min, v.t_end));
   check.ge("solver.baumgarte.alpha", v.baumgarte.alpha, 0);
   check.ge("solver.baumgarte.beta", v.baumgarte.beta, 0);
+  if (v.state_precision == Precision::single && v.integrator == Integrator::dopri5)
+    check.fail("solver.state_precision",
+               "must be double with solver.integrator: dopri5 (got single): dopri5's last stage "
+               "is the next step's first, evaluated at the unrounded state");
 
   check.gt("failure.penetration", c.failure.penetration, 0);
   check.gt("failure.force", c.failure.force, 0);

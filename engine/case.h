@@ -22,6 +22,7 @@ enum class ContactSearch { window, brute, exact };
 enum class StiffnessModel { hertz, constant };
 enum class Ramp { cubic, linear };
 enum class Integrator { rk2, rk2_midpoint, rk4, dopri5 };
+enum class DriftControl { none, projection };
 
 // The YAML spelling of each enumerator, in declaration order.
 std::span<const std::string_view> enum_names(Discretization);
@@ -33,6 +34,7 @@ std::span<const std::string_view> enum_names(ContactSearch);
 std::span<const std::string_view> enum_names(StiffnessModel);
 std::span<const std::string_view> enum_names(Ramp);
 std::span<const std::string_view> enum_names(Integrator);
+std::span<const std::string_view> enum_names(DriftControl);
 template <class E>
 std::string_view enum_name(E e) {
   return enum_names(e)[static_cast<size_t>(e)];
@@ -140,6 +142,10 @@ struct SolverOptions {
   double dt_max = 1.0e-4;
   double t_end = 0.5;  // [s]
   BaumgarteOptions baumgarte;
+  // single: y and t rounded to float after every step (MODEL.md §10)
+  Precision state_precision = Precision::double_;
+  // projection: q and v onto the constraints after every step (MODEL.md §10)
+  DriftControl drift_control = DriftControl::none;
 };
 
 struct FailureOptions {
@@ -249,6 +255,8 @@ void for_each_key(Case_& c, F&& f) {
   f("solver.t_end", v.t_end);
   f("solver.baumgarte.alpha", v.baumgarte.alpha);
   f("solver.baumgarte.beta", v.baumgarte.beta);
+  f("solver.state_precision", v.state_precision);
+  f("solver.drift_control", v.drift_control);
   f("failure.penetration", c.failure.penetration);
   f("failure.force", c.failure.force);
   f("metrics.window", c.metrics.window);

@@ -36,8 +36,9 @@ constexpr MetricDefinition kMetrics[] = {
      [](const In& in) { return Opt(in.converged ? 1.0 : 0.0); }},
     {"convergence_time", "Convergence time", "s", "the time of divergence, or the end time", 1,
      [](const In& in) { return Opt(in.end_time); }},
-    {"speed_ratio", "Speed ratio", "", "mean(omega_out) / mean(omega_in), about −1/15", 1,
-     [](const In& in) { return ratio(in, in.omega_out.mean, in.omega_in.mean); }},
+    {"speed_ratio", "Speed ratio", "",
+     "Δphi_out / Δphi_in over the window (the kinematic ratio), about −1/15", 2,
+     [](const In& in) { return ratio(in, in.phi_out1 - in.phi_out0, in.phi_in1 - in.phi_in0); }},
     {"torque_out_mean", "Output torque, mean", "N m", "mean output torque", 1,
      [](const In& in) { return windowed(in, in.torque_out.mean); }},
     {"torque_out_std", "Output torque, standard deviation", "N m",
@@ -70,6 +71,9 @@ constexpr MetricDefinition kMetrics[] = {
     {"energy_dissipated_peak", "Dissipated energy per contact, peak", "J",
      "largest per-contact dissipated energy in the window", 1,
      [](const In& in) { return windowed(in, in.peak_dissipated); }},
+    {"energy_damping_peak", "Damping energy per contact, peak", "J",
+     "largest per-contact energy of the damping term alone (eq. 21) in the window", 1,
+     [](const In& in) { return windowed(in, in.peak_damping); }},
     {"energy_balance_error", "Energy balance error (share of input work)", "",
      "|W_in − W_out − D − ΔE_kin − ΔU| / W_in over the window", 1,
      [](const In& in) {
@@ -113,7 +117,14 @@ constexpr MetricDefinition kMetrics[] = {
 
 std::span<const MetricDefinition> metric_table() { return kMetrics; }
 
-std::span<const MetricDefinition> retired_metric_definitions() { return {}; }
+// Retired definitions, oldest first.
+constexpr MetricDefinition kRetired[] = {
+    // Biased by RK2's end-of-step speeds by about 0.1%, a bias that varies across a sweep.
+    {"speed_ratio", "Speed ratio", "", "mean(omega_out) / mean(omega_in), about −1/15", 1,
+     nullptr},
+};
+
+std::span<const MetricDefinition> retired_metric_definitions() { return kRetired; }
 
 MetricsAccumulator::MetricsAccumulator(const Model& m, const Recorder& r)
     : m_(m),
@@ -125,9 +136,11 @@ void MetricsAccumulator::add(std::span<const double> row, double h, const Evalua
                              double constraint_violation) {
   in_.constraint_violation = std::max(in_.constraint_violation, constraint_violation);
   const double t = row[kTime];
+  const double phi_in_before = last_phi_in_, phi_out_before = last_phi_out_;
+  last_phi_in_ = row[kPhiIn], last_phi_out_ = row[kPhiOut];
   if (t < window_begin_ || t > window_end_ || h == 0.0) return;
-  in_.omega_in.add(h, row[kOmegaIn]);
-  in_.omega_out.add(h, row[kOmegaOut]);
+  if (in_.rows == 0) in_.phi_in0 = phi_in_before, in_.phi_out0 = phi_out_before;
+  in_.phi_in1 = row[kPhiIn], in_.phi_out1 = row[kPhiOut];
   in_.torque_out.add(h, row[kTorqueOut]);
   in_.torque_in.add(h, row[kTorqueIn]);
   in_.power_in.add(h, row[kPowerIn]);
@@ -136,6 +149,7 @@ void MetricsAccumulator::add(std::span<const double> row, double h, const Evalua
   for (int p = 0; p < m_.pairs(); ++p) {
     in_.peak_elastic = std::max(in_.peak_elastic, row[r_.pair_column(p, kElastic)]);
     in_.peak_dissipated = std::max(in_.peak_dissipated, row[r_.pair_column(p, kDissipated)]);
+    in_.peak_damping = std::max(in_.peak_damping, row[r_.pair_column(p, kDamping)]);
     if (!end.contact[p]) continue;
     const double k = end.stiffness[p];
     if (in_.contacts == 0) in_.stiffness_min = in_.stiffness_max = k;

@@ -38,8 +38,10 @@ struct MetricInputs {
   double end_time = 0.0;          // [s]
   long steps = 0, rejected_steps = 0;
   int rows = 0;                   // accepted steps in the window
-  Statistic omega_in, omega_out, torque_out, torque_in, power_in, power_out, housing;
-  double peak_elastic = 0.0, peak_dissipated = 0.0, peak_force_ext = 0.0, peak_force_int = 0.0,
+  Statistic torque_out, torque_in, power_in, power_out, housing;
+  // Shaft angles at the window's first step's start (t0) and at its last step's end (t1).
+  double phi_in0 = 0.0, phi_out0 = 0.0, phi_in1 = 0.0, phi_out1 = 0.0;  // [rad]
+  double peak_elastic = 0.0, peak_dissipated = 0.0, peak_damping = 0.0, peak_force_ext = 0.0, peak_force_int = 0.0,
          peak_penetration_ext = 0.0, peak_penetration_int = 0.0;
   double stiffness_min = 0.0, stiffness_max = 0.0;
   long contacts = 0, bounded = 0;  // contact evaluations in the window, with R or R* bounded
@@ -80,6 +82,7 @@ class MetricsAccumulator {
   const Recorder& r_;
   double window_begin_, window_end_;
   MetricInputs in_;
+  double last_phi_in_ = 0.0, last_phi_out_ = 0.0;  // of the last row added
   double last_t_ = 0.0, last_power_in_ = 0.0, last_power_out_ = 0.0, last_power_dissipated_ = 0.0;
 };
 

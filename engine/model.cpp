@@ -171,6 +171,7 @@ Evaluation::Evaluation(const Model& m)
       elastic(m.pairs(), 0.0),
       force(m.pairs(), 0.0),
       dissipation(m.pairs(), 0.0),
+      damping(m.pairs(), 0.0),
       parameter(kWheels * m.sleeves_ext, kNoParameter),
       sleeve_force(m.sleeves_ext + m.sleeves_int, Eigen::Vector2d::Zero()) {}
 
@@ -228,6 +229,7 @@ struct Contact {
 
 struct PointForce {
   double force, dissipation, normal_velocity, rate;
+  double damping;  // the damping term's share of dissipation [W]
 };
 
 // normal: unit, the direction the sleeve pushes the wheel; the wheel's and the sleeve's
@@ -248,7 +250,7 @@ PointForce contact_force(const Contact& c, double stiffness, double penetration,
   apply_force(c.F, c.wheel_body, c.wheel, wheel_point, f);
   apply_force(c.F, c.sleeve_body, c.sleeve, sleeve_point, -f);
   c.sleeve_force -= f;
-  return {fn.force, fn.dissipation + std::abs(ft * vt), vn, rate};
+  return {fn.force, fn.dissipation + std::abs(ft * vt), vn, rate, fn.dissipation};
 }
 
 // The force at one contact point, summed into pair p's totals.
@@ -261,6 +263,7 @@ PointForce add_point_force(const Contact& c, int p, double stiffness, double pen
   out.elastic[p] += elastic_energy(c.m.law, stiffness, penetration);
   out.force[p] += f.force;
   out.dissipation[p] += f.dissipation;
+  out.damping[p] += f.damping;
   return f;
 }
 
@@ -287,6 +290,7 @@ void clear_pair(Evaluation& out, int p) {
   out.penetration[p] = 0.0, out.rate[p] = 0.0, out.stiffness[p] = 0.0;
   out.normal_velocity[p] = 0.0, out.elastic[p] = 0.0, out.force[p] = 0.0;
   out.dissipation[p] = 0.0;
+  out.damping[p] = 0.0;
 }
 
 // The exact search's contact of wheel w and external sleeve k, whose centre is (sx, sy) in
@@ -409,6 +413,7 @@ void internal_contact(const Model& m, const ContactHistory& history, const Wheel
   out.elastic[p] = elastic_energy(m.law, K, penetration);
   out.force[p] = f.force;
   out.dissipation[p] = f.dissipation;
+  out.damping[p] = f.damping;
   record_pair(out, p, m.hole_stiffness.radius_bounded, penetration, K, f);
 }
 
@@ -460,6 +465,9 @@ void evaluate(const Model& m, const ContactHistory& history, double t, const Eig
   double dissipated = 0.0;
   for (double d : out.dissipation) dissipated += d;
   out.power_dissipated = dissipated;
+  double damping = 0.0;
+  for (double d : out.damping) damping += d;
+  out.power_damping = damping;
 }
 
 void update_history(const Model& m, const Evaluation& at_new_state, ContactHistory& history) {
@@ -478,6 +486,11 @@ double kinetic_energy(const Model& m, const Eigen::VectorXd& y) {
   double e = 0.0;
   for (size_t i = 0; i < mass.size(); ++i) e += 0.5 * mass[i] * v[i] * v[i];
   return e;
+}
+
+void project(const Model& m, double t, Eigen::VectorXd& y, Workspace& ws) {
+  const DriverMotion drive = drive_motion(m.options.drive, t);
+  m.mechanism.project(y.data(), y.data() + m.mechanism.coordinates(), {&drive, 1}, ws.solver);
 }
 
 double constraint_violation(const Model& m, double t, const Eigen::VectorXd& y, Workspace& ws) {

@@ -96,6 +96,7 @@ struct Evaluation {
   std::vector<double> elastic;                // U [J]
   std::vector<double> force;                  // F_n [N]
   std::vector<double> dissipation;            // damping and friction power [W]
+  std::vector<double> damping;                // the damping term's power alone (eq. 21) [W]
   std::vector<double> parameter;              // (external pairs) exact search: t of the
                                               // deepest point [rad], NaN: not searched
   std::vector<Eigen::Vector2d> sleeve_force;  // (sleeves_ext + sleeves_int) on each sleeve [N]
@@ -103,6 +104,7 @@ struct Evaluation {
   double torque_out = 0.0;                    // [N m], along the output's -z rotation
   double housing_moment = 0.0;                // [N m], about +z
   double power_in = 0.0, power_out = 0.0, power_dissipated = 0.0;  // [W]
+  double power_damping = 0.0;  // [W], the damping term alone
 };
 
 // Per-run scratch of evaluate(); sized once.
@@ -126,6 +128,10 @@ void evaluate(const Model& m, const ContactHistory& history, double t, const Eig
 // After an accepted step, with the evaluation at the new state: contacts that started get
 // their impact velocity.
 void update_history(const Model& m, const Evaluation& at_new_state, ContactHistory& history);
+
+// solver.drift_control: projection (MODEL.md §10): y moved onto the joints and the driver
+// at time t, positions then velocities.
+void project(const Model& m, double t, Eigen::VectorXd& y, Workspace& ws);
 
 double kinetic_energy(const Model& m, const Eigen::VectorXd& y);  // [J]
 double constraint_violation(const Model& m, double t, const Eigen::VectorXd& y,

@@ -263,6 +263,16 @@ void Multibody::solve(const double* q, const double* v, std::span<const DriverMo
     s.x[i].setZero();
     for (size_t k = 0; k < rows.size(); ++k) s.x[i][k] = s.gamma[rows[k]];
   }
+  substitute(s);
+  for (int b = 0; b < nb; ++b)
+    for (int k = 0; k < 3; ++k) acceleration[3 * b + k] = s.x[b][k];
+  for (size_t i = nb; i < nodes_.size(); ++i) {
+    const std::vector<int>& rows = nodes_[i].rows;
+    for (size_t k = 0; k < rows.size(); ++k) lambda[rows[k]] = -s.x[i][k];  // x holds -lambda
+  }
+}
+
+void Multibody::substitute(Scratch& s) const {
   auto pivot = [&](int i) -> const Eigen::Matrix3d& {
     return static_[i] ? static_pivot_[i] : s.pivot[i];
   };
@@ -280,12 +290,48 @@ void Multibody::solve(const double* q, const double* v, std::span<const DriverMo
     const int p = nodes_[i].parent;
     if (p >= 0) s.x[i].noalias() -= factor(i) * s.x[p];
   }
-  for (int b = 0; b < nb; ++b)
-    for (int k = 0; k < 3; ++k) acceleration[3 * b + k] = s.x[b][k];
+}
+
+// The smallest mass-weighted correction dx with D dx = r: [M D^T; D 0][dx; mu] = [0; r],
+// the factorisation of eq. 2's matrix at q (after jacobian()), r per row in s.gamma.
+void Multibody::correct(double* x, Scratch& s) const {
+  factor(s, false);
+  const int nb = bodies();
+  for (int b = 0; b < nb; ++b) s.x[b].setZero();
   for (size_t i = nb; i < nodes_.size(); ++i) {
     const std::vector<int>& rows = nodes_[i].rows;
-    for (size_t k = 0; k < rows.size(); ++k) lambda[rows[k]] = -s.x[i][k];  // x holds -lambda
+    s.x[i].setZero();
+    for (size_t k = 0; k < rows.size(); ++k) s.x[i][k] = s.gamma[rows[k]];
   }
+  substitute(s);
+  for (int b = 0; b < nb; ++b)
+    for (int k = 0; k < 3; ++k) x[3 * b + k] += s.x[b][k];
+}
+
+void Multibody::project(double* q, double* v, std::span<const DriverMotion> drivers,
+                        Scratch& s) const {
+  assert(static_cast<int>(drivers.size()) == driver_count_);
+  // Positions: one Gauss-Newton step on C(q, t) = 0 (C is a few 1e-12 after a step, so
+  // the quadratic remainder is far below rounding).
+  residual(q, drivers, s.gamma.data(), s);
+  for (double& r : s.gamma) r = -r;
+  jacobian(q, s);
+  correct(q, s);
+  // Velocities onto D v = C_t at the corrected positions (the driver's speed; 0 else).
+  jacobian(q, s);
+  for (size_t r = 0; r < rows_.size(); ++r) {
+    const Row& row = rows_[r];
+    double dv = 0.0;
+    for (const Entry& e : row.entry) {
+      if (e.body < 0) continue;
+      const double* d = &s.jacobian[e.offset];
+      dv += d[0] * v[3 * e.body] + d[1] * v[3 * e.body + 1] + d[2] * v[3 * e.body + 2];
+    }
+    const Joint& j = joints_[row.joint];
+    const double target = j.kind == JointKind::driver ? drivers[driver_index_[row.joint]].speed : 0.0;
+    s.gamma[r] = target - dv;
+  }
+  correct(v, s);
 }
 
 void Multibody::residual(const double* q, std::span<const DriverMotion> drivers, double* out,

@@ -88,6 +88,10 @@ class Multibody {
   void solve(const double* q, const double* v, std::span<const DriverMotion> drivers,
              const double* force, double* acceleration, double* lambda, Scratch& s) const;
 
+  // Drift control (MODEL.md §10): q moved onto C(q, t) = 0 and v onto D v = C_t, each by
+  // the smallest correction in the kinetic-energy metric (M).
+  void project(double* q, double* v, std::span<const DriverMotion> drivers, Scratch& s) const;
+
   // Position residuals C(q, t) (constraints): revolute [m], driver [rad].
   void residual(const double* q, std::span<const DriverMotion> drivers, double* out,
                 Scratch& s) const;
@@ -119,6 +123,10 @@ class Multibody {
   void gammas(const double* q, const double* v, std::span<const DriverMotion> d, Scratch& s) const;
   // The blocks of the nodes of static (or of varying) trees, then their factorisation.
   void factor(Scratch& s, bool static_trees) const;
+  // Solves the factored system for the right-hand side in s.x (per node), in place.
+  void substitute(Scratch& s) const;
+  // Adds to x (coordinates) the correction of project() for the row targets in s.gamma.
+  void correct(double* x, Scratch& s) const;
 
   std::vector<Joint> joints_;
   std::vector<double> mass_;       // (coordinates) m, m, I per body

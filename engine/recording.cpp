@@ -35,12 +35,13 @@ std::vector<std::string> names_for(int sleeves_ext, int sleeves_int) {
                                     "penetration_ext_max",
                                     "penetration_int_max",
                                     "force_ext_max",
-                                    "force_int_max"};
+                                    "force_int_max",
+                                    "power_damping"};
   const size_t width = std::max<size_t>(2, std::to_string(sleeves_ext).size());
   for (int k = 0; k < sleeves_ext; ++k) names.push_back("force_ext_" + padded(k + 1, width));
   for (int j = 0; j < sleeves_int; ++j) names.push_back("force_int_" + std::to_string(j + 1));
-  static constexpr const char* kFields[kPairFields] = {"fn_", "penetration_", "stiffness_",
-                                                       "vn_", "elastic_",     "dissipated_"};
+  static constexpr const char* kFields[kPairFields] = {
+      "fn_", "penetration_", "stiffness_", "vn_", "elastic_", "dissipated_", "damping_"};
   auto pair = [&](const std::string& suffix) {
     for (const char* f : kFields) names.push_back(f + suffix);
   };
@@ -72,6 +73,8 @@ Recorder::Recorder(const Model& m)
       row_(pair0_ + kPairFields * m.pairs(), 0.0),
       pair_power_(m.pairs(), 0.0),
       pair_dissipated_(m.pairs(), 0.0),
+      pair_damping_power_(m.pairs(), 0.0),
+      pair_damping_(m.pairs(), 0.0),
       pair_contact_(m.pairs(), 0) {}
 
 void Recorder::fill_state(const Eigen::VectorXd& y) {
@@ -114,12 +117,13 @@ void Recorder::step(double t, double h, const Eigen::VectorXd& y,
   fill_state(y);
   // Stage averages: torques, powers, forces, dissipated power.
   double torque_in = 0.0, torque_out = 0.0, housing = 0.0, power_in = 0.0, power_out = 0.0,
-         power_dissipated = 0.0;
+         power_dissipated = 0.0, power_damping = 0.0;
   const int n_sleeves = m_.sleeves_ext + m_.sleeves_int;
   for (int k = 0; k < n_sleeves; ++k) row_[force0_ + k] = 0.0;
   for (int p = 0; p < m_.pairs(); ++p) {
     row_[pair_column(p, kFn)] = 0.0;
-    row_[pair_column(p, kDissipated)] = 0.0;  // holds the power until the energy below
+    row_[pair_column(p, kDissipated)] = 0.0;  // hold the powers until the energies below
+    row_[pair_column(p, kDamping)] = 0.0;
   }
   for (size_t i = 0; i < stages.size(); ++i) {
     const double b = weights[i];
@@ -131,11 +135,13 @@ void Recorder::step(double t, double h, const Eigen::VectorXd& y,
     power_in += b * e.power_in;
     power_out += b * e.power_out;
     power_dissipated += b * e.power_dissipated;
+    power_damping += b * e.power_damping;
     for (int k = 0; k < n_sleeves; ++k) row_[force0_ + k] += b * e.sleeve_force[k].norm();
     for (int p = 0; p < m_.pairs(); ++p) {
       if (e.force[p] == 0.0 && e.dissipation[p] == 0.0) continue;
       row_[pair_column(p, kFn)] += b * e.force[p];
       row_[pair_column(p, kDissipated)] += b * e.dissipation[p];
+      row_[pair_column(p, kDamping)] += b * e.damping[p];
     }
   }
   row_[kTorqueIn] = torque_in;
@@ -148,22 +154,29 @@ void Recorder::step(double t, double h, const Eigen::VectorXd& y,
       h == 0.0 ? 0.0
                : row_[kEnergyDissipated] + 0.5 * (row_[kPowerDissipated] + power_dissipated) * h;
   row_[kPowerDissipated] = power_dissipated;
-  // End-of-step values; a pair's dissipated energy restarts when its contact does.
+  row_[kPowerDamping] = power_damping;
+  // End-of-step values; a pair's dissipated energies restart when its contact does.
   for (int p = 0; p < m_.pairs(); ++p) {
     double* c = &row_[pair_column(p, kFn)];
-    const double power = c[kDissipated];
+    const double power = c[kDissipated], damping = c[kDamping];
     c[kPenetration] = end.penetration[p];
     c[kStiffness] = end.stiffness[p];
     c[kVn] = end.normal_velocity[p];
     c[kElastic] = end.elastic[p];
     if (end.contact[p]) {
-      const double before = pair_contact_[p] ? pair_dissipated_[p] : 0.0;
-      pair_dissipated_[p] = before + 0.5 * (pair_power_[p] + power) * h;
+      const bool going_on = pair_contact_[p];
+      pair_dissipated_[p] =
+          (going_on ? pair_dissipated_[p] : 0.0) + 0.5 * (pair_power_[p] + power) * h;
+      pair_damping_[p] =
+          (going_on ? pair_damping_[p] : 0.0) + 0.5 * (pair_damping_power_[p] + damping) * h;
     } else {
       pair_dissipated_[p] = 0.0;
+      pair_damping_[p] = 0.0;
     }
     c[kDissipated] = pair_dissipated_[p];
+    c[kDamping] = pair_damping_[p];
     pair_power_[p] = power;
+    pair_damping_power_[p] = damping;
     pair_contact_[p] = end.contact[p];
   }
   fill_maxima();

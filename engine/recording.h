@@ -42,9 +42,19 @@ enum Channel : int {
   kPenetrationIntMax,
   kForceExtMax,
   kForceIntMax,
+  kPowerDamping,
   kSummaryChannels
 };
-enum PairField : int { kFn, kPenetration, kStiffness, kVn, kElastic, kDissipated, kPairFields };
+enum PairField : int {
+  kFn,
+  kPenetration,
+  kStiffness,
+  kVn,
+  kElastic,
+  kDissipated,
+  kDamping,
+  kPairFields
+};
 
 class Recorder {
  public:
@@ -69,6 +79,8 @@ class Recorder {
   std::vector<double> row_;              // (channels)
   std::vector<double> pair_power_;       // (pairs) last step's dissipated power [W]
   std::vector<double> pair_dissipated_;  // (pairs) energy of the current contact [J]
+  std::vector<double> pair_damping_power_;  // (pairs) the same of the damping term alone
+  std::vector<double> pair_damping_;
   std::vector<char> pair_contact_;       // (pairs) in contact at the last row
 };
 

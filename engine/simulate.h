@@ -28,6 +28,7 @@
 // | penetration_int_max  | m      | end  | largest internal penetration                         |
 // | force_ext_max        | N      | avg  | largest of force_ext_01..16                          |
 // | force_int_max        | N      | avg  | largest of force_int_1..8                            |
+// | power_damping        | W      | avg  | the damping term's work rate alone (eq. 21)          |
 // | force_ext_01..16     | N      | avg  | magnitude of both wheels' resultant force on         |
 // |                      |        |      | external sleeve k (01 at angle 0, counter-clockwise) |
 // | force_int_1..8       | N      | avg  | same on internal sleeve j (pin j at 2 pi (j-1)/8)    |
@@ -39,8 +40,9 @@
 // | elastic_w1_01        | J      | end  | K/(p+1) delta^(p+1) (eq. 20)                         |
 // | dissipated_w1_01     | J      |      | dissipated energy of the current contact (eq. 22),   |
 // |                      |        |      | restarting at 0 when the pair comes into contact     |
+// | damping_w1_01        | J      |      | the same of the damping term alone (eq. 21)          |
 //
-// The six pair channels repeat, grouped by pair, in this order: w1_01..w1_16, w2_01..w2_16
+// The seven pair channels repeat, grouped by pair, in this order: w1_01..w1_16, w2_01..w2_16
 // (external sleeves), then w1_i1..w1_i8, w2_i1..w2_i8 (internal sleeves).
 #pragma once
 

@@ -56,15 +56,21 @@ StepOutcome step(const Model& m, State& s) {
     }
     s.moved_ = false;
   }
-  double t_next;
-  if (!tab.embedded) {
+  const bool single = so.state_precision == Precision::single;
+  double t_next, h;
+  if (single) {  // a float time variable; the tableau's step stays dt (MODEL.md §10)
+    if (s.t >= so.t_end) return StepOutcome::finished;
+    t_next = static_cast<float>(s.t + so.dt);
+    h = so.dt;
+  } else if (!tab.embedded) {
     if (s.steps >= s.fixed_steps_) return StepOutcome::finished;
     t_next = s.steps + 1 == s.fixed_steps_ ? so.t_end : static_cast<double>(s.steps + 1) * so.dt;
+    h = t_next - s.t;
   } else {
     if (s.t >= so.t_end) return StepOutcome::finished;
     t_next = s.h_trial >= so.t_end - s.t ? so.t_end : s.t + s.h_trial;
+    h = t_next - s.t;
   }
-  const double h = t_next - s.t;
   GearboxSystem system(m, s.history, s.ws, s.stages_.data());
   const StepControl control{so.rtol, so.atol, so.dt_min, so.dt_max};
   const StepAttempt a = attempt_step(tab, system, s.t, h, s.y, s.y_new_, s.rk_, control);
@@ -76,8 +82,17 @@ StepOutcome step(const Model& m, State& s) {
     return StepOutcome::rejected;
   }
   s.h_trial = a.h_next;
-  // The evaluation at the new state: the last stage of an FSAL tableau, else a new one.
+  // Drift control first, then the rounding: the state is then a float one on (as near as
+  // float allows) the constraints at the float time.
+  const bool projected = so.drift_control == DriftControl::projection;
+  if (projected) project(m, t_next, s.y_new_, s.ws);
+  if (single)
+    for (Eigen::Index i = 0; i < s.y_new_.size(); ++i) s.y_new_[i] = static_cast<float>(s.y_new_[i]);
+  // The evaluation at the new state: the last stage of an FSAL tableau (again when the
+  // state was moved; its weight b is 0), else a new one.
   s.end_ = &s.stages_[n - 1];
+  if (tab.fsal && projected)
+    evaluate(m, s.history, t_next, s.y_new_, s.ws, s.stages_[n - 1], s.rk_.k[n - 1]);
   if (!tab.fsal) {
     evaluate(m, s.history, t_next, s.y_new_, s.ws, s.at_end_, s.rk_.k[0]);
     s.end_ = &s.at_end_;

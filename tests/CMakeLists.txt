@@ -1,7 +1,7 @@
 # One test program per tests/test_*.cpp; every TEST becomes its own ctest entry. The
 # programs listed as slow (over a minute under ASan) get the ctest label slow.
 include(GoogleTest)
-set(CYCLO_SLOW_TEST_PROGRAMS test_spectrum)
+set(CYCLO_SLOW_TEST_PROGRAMS test_spectrum test_drift)
 file(GLOB CYCLO_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 foreach(src ${CYCLO_TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)

@@ -8,6 +8,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <sstream>
 
 #include "db/results.h"
@@ -31,6 +32,10 @@ const std::vector<std::string> kMetrics = [] {
   for (std::string_view name : metric_names()) names.emplace_back(name);
   return names;
 }();
+// The jobs table's column of a metric definition (db/schema.cpp): m_NAME, m_NAME_vN after 1.
+std::string metric_column(std::string_view name, int version) {
+  return version == 1 ? fmt::format("m_{}", name) : fmt::format("m_{}_v{}", name, version);
+}
 const std::string kBase = "{\"profile\":{\"fd_step\":0.01}}";
 
 using test::TempDir;
@@ -138,7 +143,8 @@ TEST(ResultsDb, NewFileHasTheSchemaVersionAndWal) {
   const std::vector<std::string> columns = column_names(c, "jobs");
   ASSERT_GE(columns.size(), kMetrics.size());
   for (size_t k = 0; k < kMetrics.size(); ++k)
-    EXPECT_EQ(columns[columns.size() - kMetrics.size() + k], "m_" + kMetrics[k]);
+    EXPECT_EQ(columns[columns.size() - kMetrics.size() + k],
+              metric_column(kMetrics[k], metric_table()[k].version));
   EXPECT_EQ(text_of(c, "SELECT name FROM series_fingerprints"), series_fingerprint_method().name);
 }
 
@@ -399,7 +405,9 @@ TEST(ResultsDb, ChangedMetricDefinitionsMarkOlderJobsStale) {
                       "torque_out_kurtosis IS NULL"),
             2);
   EXPECT_EQ(scalar(c, "SELECT torque_out_mean FROM v_s WHERE idx = 0"), 1 + 3);
-  EXPECT_EQ(scalar(c, "SELECT m_speed_ratio FROM jobs WHERE id = 1"), 1 + 2);  // the old value, kept
+  EXPECT_EQ(scalar(c, fmt::format("SELECT {} FROM jobs WHERE id = 1",
+                                  metric_column("speed_ratio", metric_table()[2].version))),
+            1 + 2);  // the old value, kept
   EXPECT_TRUE(db.job_state(jobs[0].id)->stale_metrics);
   // Its recomputation under the new definitions is current again.
   JobResult r = make_result(jobs[0], 5.0);
@@ -773,8 +781,14 @@ TEST(SchemaOne, MigratesWithNothingLostAndResumesWithNothingToRun) {
   EXPECT_EQ(scalar(c, "PRAGMA user_version"), 2);
   EXPECT_EQ(text_of(c, "PRAGMA integrity_check"), "ok");
   // The same rows, read through schema 2's keys.
+  // (Its metrics are schema 1's, cyclo 0.1.0's definitions, version 1: the columns m_NAME.)
+  std::set<std::string> names1;
+  for (const std::string& r : metrics1) {
+    const size_t a = r.find('|'), b = r.find('|', a + 1);
+    names1.insert(r.substr(a + 1, b - a - 1));
+  }
   std::vector<std::string> metrics2;
-  for (const std::string& name : kMetrics)
+  for (const std::string& name : names1)
     for (const auto& r : rows(c, fmt::format("SELECT hash, '{0}', {1} FROM jobs WHERE "
                                              "metric_set IS NOT NULL",
                                              name, sql::quote_identifier("m_" + name))))

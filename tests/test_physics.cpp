@@ -242,10 +242,14 @@ class PhysicsChecks {
     const auto& a = rows_[first_];
     const auto& b = rows_[first_ + count_ - 1];
     EXPECT_NEAR((b[kPhiOut] - a[kPhiOut]) / (b[kPhiIn] - a[kPhiIn]), -1.0 / kLobes, 5e-5 / kLobes);
-    // The metric: means of the end-of-step speeds, which RK2 near its stability limit biases
-    // against the angles (by about 0.1% here); MODEL.md §8 allows 0.2%.
-    EXPECT_NEAR(m("speed_ratio"), -1.0 / kLobes, 0.002 / kLobes);
-    EXPECT_NEAR(m("speed_ratio"), window_mean(kOmegaOut) / window_mean(kOmegaIn), 1e-12 / kLobes);
+    // The metric is that ratio from the start of the window's first step (MODEL.md §7); a
+    // mean of end-of-step speeds would be biased by RK2 by about 0.1%. It lies within
+    // 1e-5 of -1/15: the elastic twist changes between the window's ends by a few 1e-6 rad
+    // of the output's 0.87 (paper case: 3e-6 relative).
+    const auto& before = rows_[first_ - 1];
+    EXPECT_NEAR(m("speed_ratio"), (b[kPhiOut] - before[kPhiOut]) / (b[kPhiIn] - before[kPhiIn]),
+                1e-14);
+    EXPECT_NEAR(m("speed_ratio"), -1.0 / kLobes, 1e-5 / kLobes);
     // After the ramp the driver holds the input speed (its drift is below 1e-6 rad/s).
     for (size_t i = first_; i < first_ + count_; ++i)
       ASSERT_NEAR(rows_[i][kOmegaIn], kInputSpeed, 1e-6) << rows_[i][kT];

@@ -58,22 +58,23 @@ struct Rows : SeriesSink {
 TEST(Channels, NamesInRowOrder) {
   const auto model = build_model(short_case(0.001));
   const std::vector<std::string> names = channel_names(*model);
-  ASSERT_EQ(names.size(), 18u + 16 + 8 + 6 * 2 * (16 + 8));
+  ASSERT_EQ(names.size(), 19u + 16 + 8 + 7 * 2 * (16 + 8));
   EXPECT_EQ(names[0], "t");
   EXPECT_EQ(names[5], "torque_in");
   EXPECT_EQ(names[17], "force_int_max");
-  EXPECT_EQ(names[18], "force_ext_01");
-  EXPECT_EQ(names[33], "force_ext_16");
-  EXPECT_EQ(names[34], "force_int_1");
-  EXPECT_EQ(names[41], "force_int_8");
-  const std::vector<std::string> first = {"fn_w1_01", "penetration_w1_01", "stiffness_w1_01",
-                                          "vn_w1_01", "elastic_w1_01",     "dissipated_w1_01",
-                                          "fn_w1_02"};
-  for (size_t i = 0; i < first.size(); ++i) EXPECT_EQ(names[42 + i], first[i]);
-  EXPECT_EQ(names[42 + 6 * 16], "fn_w2_01");
-  EXPECT_EQ(names[42 + 6 * 32], "fn_w1_i1");
-  EXPECT_EQ(names[42 + 6 * 40], "fn_w2_i1");
-  EXPECT_EQ(names.back(), "dissipated_w2_i8");
+  EXPECT_EQ(names[18], "power_damping");
+  EXPECT_EQ(names[19], "force_ext_01");
+  EXPECT_EQ(names[34], "force_ext_16");
+  EXPECT_EQ(names[35], "force_int_1");
+  EXPECT_EQ(names[42], "force_int_8");
+  const std::vector<std::string> first = {"fn_w1_01",      "penetration_w1_01", "stiffness_w1_01",
+                                          "vn_w1_01",      "elastic_w1_01",     "dissipated_w1_01",
+                                          "damping_w1_01", "fn_w1_02"};
+  for (size_t i = 0; i < first.size(); ++i) EXPECT_EQ(names[43 + i], first[i]);
+  EXPECT_EQ(names[43 + 7 * 16], "fn_w2_01");
+  EXPECT_EQ(names[43 + 7 * 32], "fn_w1_i1");
+  EXPECT_EQ(names[43 + 7 * 40], "fn_w2_i1");
+  EXPECT_EQ(names.back(), "damping_w2_i8");
   EXPECT_EQ(std::set<std::string>(names.begin(), names.end()).size(), names.size());
 }
 
@@ -94,6 +95,7 @@ TEST(Metrics, NamesInOrder) {
                                                   "housing_moment_mean",
                                                   "energy_elastic_peak",
                                                   "energy_dissipated_peak",
+                                                  "energy_damping_peak",
                                                   "energy_balance_error",
                                                   "force_ext_peak",
                                                   "force_int_peak",
@@ -185,13 +187,14 @@ TEST(Recording, SinkGetsTheFirstEveryNthAndLastRow) {
   for (const auto& row : sink.rows) {
     double pen_max = 0.0;
     for (int p = 0; p < 48; ++p) {
-      const double* v = &row[42 + 6 * p];
+      const double* v = &row[43 + 7 * p];
       if (p < 32) pen_max = std::max(pen_max, v[1]);
       if (v[1] != 0.0) continue;
       EXPECT_EQ(v[2], 0.0);  // stiffness
       EXPECT_EQ(v[3], 0.0);  // vn
       EXPECT_EQ(v[4], 0.0);  // elastic
       EXPECT_EQ(v[5], 0.0);  // dissipated energy of the contact
+      EXPECT_EQ(v[6], 0.0);  // its damping energy
     }
     EXPECT_EQ(row[14], pen_max);
   }

@@ -53,6 +53,8 @@ solver:
   dt_max: 1.0e-4
   t_end: 0.5           # [s]
   baumgarte: {alpha: 0.0, beta: 0.0}
+  state_precision: double   # double | single (y and t rounded to float after each step)
+  drift_control: none       # none (the paper) | projection (q, v onto the joints after each step)
 failure: {penetration: 1.0e-3, force: 1.0e6}   # [m], [N]
 metrics: {window: [0.25, 0.5]}   # [s] steady-state window for the statistics
 output: {every: 10}              # time-series decimation, in steps

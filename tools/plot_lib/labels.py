@@ -25,6 +25,7 @@ CHANNELS = {
     "penetration_int_max": ("Penetration", "internal sleeves, largest", "m"),
     "force_ext_max": ("Force", "external sleeves, largest", "N"),
     "force_int_max": ("Force", "internal sleeves, largest", "N"),
+    "power_damping": ("Damping power", "the damping term alone", "W"),
 }
 
 # per-pair channel field -> (quantity, unit)
@@ -35,6 +36,7 @@ PAIR_FIELDS = {
     "vn": ("Relative velocity of the contact points", "m/s"),
     "elastic": ("Contact elastic energy", "J"),
     "dissipated": ("Dissipated energy", "J"),
+    "damping": ("Damping energy", "J"),
 }
 
 # unit -> the quantity that names an axis shared by several channels
@@ -50,6 +52,7 @@ PARAMETERS = {
     "profile.discretization": ("Discretization", "", ""),
     "profile.curvature": ("Curvature method", "", ""),
     "profile.fd_precision": ("Derivative precision", "", ""),
+    "profile.circle3_precision": ("Three-point circle precision", "", ""),
     "contact.law": ("Contact law", "", ""),
     "contact.exponent": ("Force exponent p", "p", ""),
     "contact.damping": ("Contact damping C", "C", "N s/m"),
@@ -67,6 +70,8 @@ PARAMETERS = {
     "solver.integrator": ("Integrator", "", ""),
     "solver.dt": ("Time step", "dt", "s"),
     "solver.rtol": ("Relative tolerance", "rtol", ""),
+    "solver.state_precision": ("State precision", "", ""),
+    "solver.drift_control": ("Drift control", "", ""),
     "gearbox.eccentricity": ("Eccentricity e", "e", "m"),
     "gearbox.backlash.equidistant": ("Equidistant modification dq", "dq", "m"),
     "gearbox.backlash.offset": ("Offset modification dRp", "dRp", "m"),
@@ -81,7 +86,7 @@ def register_metrics(definitions):
     """definitions: {name: (label, unit, meaning)}, as queries.metric_definitions gives."""
     METRICS.update({name: (label, unit) for name, (label, unit, _) in definitions.items()})
 
-_PAIR = re.compile(r"(fn|penetration|stiffness|vn|elastic|dissipated)_w(\d)_(i?)(\d+)$")
+_PAIR = re.compile(r"(fn|penetration|stiffness|vn|elastic|dissipated|damping)_w(\d)_(i?)(\d+)$")
 _SLEEVE = re.compile(r"force_(ext|int)_(\d+)$")
 
 
