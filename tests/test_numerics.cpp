@@ -121,6 +121,31 @@ TEST(DriftControl, ProjectionPutsEveryAcceptedStateOnTheConstraints) {
   EXPECT_GT(metric(plain, "constraint_violation_max"), 1e3 * worst);
 }
 
+// dopri5's last stage is the next step's first (FSAL): after a projection it is evaluated
+// again, at the projected state.
+TEST(DriftControl, Dopri5EvaluatesTheProjectedState) {
+  Case c = short_case(0.005);
+  c.solver.integrator = Integrator::dopri5;
+  c.solver.drift_control = DriftControl::projection;
+  const auto model = build_model(c);
+  const Model& m = *model;
+  State s(m);
+  Workspace ws(m);
+  Evaluation fresh(m);
+  Eigen::VectorXd dydt(s.y.size());
+  long accepted = 0;
+  for (StepOutcome o; (o = step(m, s)) != StepOutcome::finished;) {
+    ASSERT_NE(o, StepOutcome::too_small);
+    if (o != StepOutcome::accepted) continue;
+    ++accepted;
+    ASSERT_LT(constraint_violation(m, s.t, s.y, ws), 1e-15) << s.t;
+    evaluate(m, s.history, s.t, s.y, ws, fresh, dydt);
+    for (int p = 0; p < m.pairs(); ++p)
+      ASSERT_EQ(s.current().penetration[p], fresh.penetration[p]) << p << " at " << s.t;
+  }
+  EXPECT_GT(accepted, 100);
+}
+
 // MODEL.md §10: with the float state, project first, then round: the input angle is the
 // driver's at the float time rounded to float, the other joints hold to float resolution.
 TEST(DriftControl, WithTheFloatStateProjectsThenRounds) {
