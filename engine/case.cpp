@@ -200,6 +200,17 @@ std::vector<CaseProblem> validate(const Case& c) {
     check.fail("solver.state_precision",
                "must be double with solver.integrator: dopri5 (got single): dopri5's last stage "
                "is the next step's first, evaluated at the unrounded state");
+  // A float time stops advancing where dt is below half its spacing.
+  if (v.state_precision == Precision::single && v.t_end > 0 && v.dt > 0) {
+    const float end = static_cast<float>(v.t_end);
+    const double spacing = std::nextafter(end, INFINITY) - end;
+    if (!(v.dt >= spacing))
+      check.fail("solver.dt",
+                 fmt::format("must be at least the float spacing at solver.t_end, {:.3g} s, with "
+                             "solver.state_precision: single, whose time is a float (got dt = {}, "
+                             "t_end = {})",
+                             spacing, v.dt, v.t_end));
+  }
 
   check.gt("failure.penetration", c.failure.penetration, 0);
   check.gt("failure.force", c.failure.force, 0);

@@ -7,8 +7,10 @@
 // state. After an accepted step the State holds the step's stage evaluations and the
 // evaluation at the new state, which the recorder reads (stage averages and end values);
 // the next step() makes that evaluation its stage 0. Fixed-step tableaux end step n at
-// n dt (the last one at t_end), adaptive ones where the error control says. Nothing here
-// allocates after the State is built.
+// n dt (the last one at t_end), adaptive ones where the error control says; with
+// solver.state_precision: single time is a float variable instead (MODEL.md §10). The
+// accepted state is projected (solver.drift_control), then rounded (single), before it is
+// evaluated. Nothing here allocates after the State is built.
 #pragma once
 
 #include <Eigen/Core>

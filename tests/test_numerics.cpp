@@ -82,6 +82,22 @@ TEST(StatePrecision, IsRefusedWithDopri5) {
   EXPECT_NE(problems[0].message.find("dopri5"), std::string::npos) << problems[0].message;
 }
 
+// Time is a float: at t_end = 100 s its spacing is 7.6e-6 s, and a step below half that
+// would leave it where it is.
+TEST(StatePrecision, NeedsAStepTheFloatTimeCanTake) {
+  Case c;
+  c.solver.state_precision = Precision::single;
+  c.solver.t_end = 100.0;
+  EXPECT_TRUE(validate(c).empty());  // dt = 1e-5 s
+  c.solver.dt = 5e-6;
+  const std::vector<CaseProblem> problems = validate(c);
+  ASSERT_EQ(problems.size(), 1u);
+  EXPECT_EQ(problems[0].key, "solver.dt");
+  EXPECT_NE(problems[0].message.find("7.63e-06"), std::string::npos) << problems[0].message;
+  c.solver.state_precision = Precision::double_;
+  EXPECT_TRUE(validate(c).empty());
+}
+
 // The float state's rounding (1e-7 rad of a 1 rad input angle at every step, against RK2's
 // 1e-12 in double) lets the acceleration-level driver drift far faster.
 TEST(StatePrecision, DriftGrowsFarFasterThanInDouble) {
