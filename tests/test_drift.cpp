@@ -1,7 +1,7 @@
-// Drift control on the paper case at long horizons (MODEL.md §10): the recommended setting,
-// solver.drift_control: projection, holds the constraints to 1e-9 over 100 s and leaves the
-// window's mean metrics where the plain run has them; the float state of the paper's
-// Fortran runs to 1 s only with it. Slow (about 2 min): a 100 s run and six of 0.5-1 s.
+// Drift control on the paper case (MODEL.md §10): the recommended setting,
+// solver.drift_control: projection, leaves the window's mean metrics where the plain run
+// has them, and the float state of the paper's Fortran runs to 1 s only with it (its 1e-9
+// over 100 s is measured by tests/bench/drift.cpp). Slow: six runs of 0.5-1 s.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -21,21 +21,6 @@ double metric(const SimulationResult& r, const char* name) {
 Case with_end(Case c, double t_end) {
   c.solver.t_end = t_end;
   return c;
-}
-
-TEST(DriftControl, HundredSecondsOfThePaperCaseHoldTheConstraints) {
-  Case c = with_end(Case{}, 100.0);
-  c.solver.drift_control = DriftControl::projection;
-  const SimulationResult r = simulate(*build_model(c));
-  ASSERT_EQ(r.termination, Termination::completed) << r.failure_reason;
-  const double v = metric(r, "constraint_violation_max");
-  std::printf("100 s with projection: constraint_violation_max %.3g, %.1f s wall\n", v, r.wall_time);
-  EXPECT_LE(v, 1e-9);
-  // Without it the driver drifts about linearly, 2.3e-6 at 10 s.
-  const SimulationResult plain = simulate(*build_model(with_end(Case{}, 10.0)));
-  std::printf("10 s plain: constraint_violation_max %.3g, %.1f s wall\n",
-              metric(plain, "constraint_violation_max"), plain.wall_time);
-  EXPECT_GT(metric(plain, "constraint_violation_max"), 1e-6);
 }
 
 // The projection moves each state by its drift, a few 1e-12 per step: the trajectory parts
