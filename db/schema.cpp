@@ -232,13 +232,17 @@ FileKind inspect_file(sql::Connection& db) {
 }
 
 void check_integrity(sql::Connection& db) {
-  auto q = db.prepare("PRAGMA quick_check");
   std::string problems;
   int n = 0;
-  while (q.step()) {
-    const std::string line = q.text(0);
-    if (line == "ok") return;
-    if (n++ < 3) problems += "\n  " + line;
+  try {
+    auto q = db.prepare("PRAGMA quick_check");
+    while (q.step()) {
+      const std::string line = q.text(0);
+      if (line == "ok") return;
+      if (n++ < 3) problems += "\n  " + line;
+    }
+  } catch (const sql::Error& e) {  // a page so damaged that the check itself cannot read it
+    problems += std::string("\n  ") + e.what();
   }
   throw sql::Error(fmt::format(
       "{0}: the database is damaged (PRAGMA quick_check:{1}); nothing was written into it. "

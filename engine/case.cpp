@@ -1,8 +1,11 @@
 #include "engine/case.h"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <fmt/format.h>
+
+#include "engine/detmath.h"
 
 namespace cyclo {
 
@@ -21,11 +24,50 @@ CYCLO_ENUM_NAMES(ContactSearch, "window", "brute", "exact")
 CYCLO_ENUM_NAMES(StiffnessModel, "hertz", "constant")
 CYCLO_ENUM_NAMES(Ramp, "cubic", "linear")
 CYCLO_ENUM_NAMES(Integrator, "rk2", "rk2_midpoint", "rk4", "dopri5")
+CYCLO_ENUM_NAMES(Analysis, "dynamic", "static")
 #undef CYCLO_ENUM_NAMES
+
+std::span<const std::string_view> shape_names() {
+  static constexpr std::string_view names[] = {"constant", "ramp", "sine", "table", "steps"};
+  return names;
+}
+
+bool PerSleeve::zero() const {
+  return std::all_of(values.begin(), values.end(), [](double x) { return x == 0.0; });
+}
+
+namespace {
+// The canonical form of p without a copy: its values, one value (in *single) or none.
+std::span<const double> canonical_view(const PerSleeve& p, double* single) {
+  const std::vector<double>& v = p.values;
+  if (v.empty() || p.zero()) return {};
+  if (std::all_of(v.begin(), v.end(), [&](double x) { return x == v[0]; })) {
+    *single = v[0];
+    return {single, 1};
+  }
+  return v;
+}
+}  // namespace
+
+std::vector<double> PerSleeve::canonical() const {
+  double single = 0.0;
+  const std::span<const double> c = canonical_view(*this, &single);
+  std::vector<double> out(c.begin(), c.end());
+  for (double& x : out) x += 0.0;  // -0 is 0
+  return out;
+}
+
+bool operator==(const PerSleeve& a, const PerSleeve& b) {
+  double sa = 0.0, sb = 0.0;
+  const std::span<const double> ca = canonical_view(a, &sa), cb = canonical_view(b, &sb);
+  return std::equal(ca.begin(), ca.end(), cb.begin(), cb.end());
+}
 
 bool is_later_key(std::string_view key) {
   static constexpr std::string_view kLater[] = {
-      "",  // (none yet)
+      "gearbox.errors.sleeve_radius", "gearbox.errors.sleeve_radial",
+      "gearbox.errors.sleeve_tangential", "gearbox.errors.eccentricity", "gearbox.errors.phase",
+      "analysis", "static.input_angle",
   };
   for (std::string_view k : kLater)
     if (k == key) return true;
@@ -56,6 +98,105 @@ class Checker {
   std::vector<CaseProblem>& out_;
 };
 
+// A time profile's points and parameters (MODEL.md §11); `may_jump`: a step may take no time.
+void check_profile(Checker& check, std::string_view key, const TimeProfile& p, bool may_jump) {
+  using Shape = TimeProfile::Shape;
+  auto increasing = [&](const std::vector<double>& t, double gap, std::string_view what) {
+    for (size_t i = 1; i < t.size(); ++i)
+      if (!(t[i] >= t[i - 1] + gap && t[i] > t[i - 1])) {
+        check.fail(key, fmt::format("{} must increase{} (got {} then {})", what,
+                                    gap > 0 ? fmt::format(" by at least the transition {} s", gap) : "",
+                                    t[i - 1], t[i]));
+        return;
+      }
+  };
+  auto from_zero = [&](const std::vector<double>& t) {
+    if (!t.empty() && !(t[0] >= 0))
+      check.fail(key, fmt::format("times must be at least 0 (got {})", t[0]));
+  };
+  switch (p.shape) {
+    case Shape::constant:
+      return;
+    case Shape::ramp:
+      from_zero(p.t);
+      if (!(p.t[1] > p.t[0]))
+        check.fail(key, fmt::format("ramp: end must be after start (got start {} s, end {} s)",
+                                    p.t[0], p.t[1]));
+      return;
+    case Shape::sine:
+      if (!(p.frequency > 0))
+        check.fail(key, fmt::format("sine: frequency must be greater than 0 (got {})", p.frequency));
+      return;
+    case Shape::table:
+      if (p.t.size() < 2)
+        check.fail(key, fmt::format("table: needs at least two points (t, value) (got {})",
+                                    p.t.size()));
+      from_zero(p.t);
+      increasing(p.t, 0.0, "table: the times");
+      return;
+    case Shape::steps:
+      if (p.v.size() < 2)
+        check.fail(key, fmt::format("steps: needs at least two values (got {})", p.v.size()));
+      if (p.t.size() + 1 != p.v.size())
+        check.fail(key, fmt::format("steps: needs one time fewer than values, the time of each "
+                                    "change (got {} values, {} times)", p.v.size(), p.t.size()));
+      if (may_jump ? !(p.transition >= 0) : !(p.transition > 0))
+        check.fail(key, fmt::format("steps: transition must be {} (got {}){}",
+                                    may_jump ? "at least 0" : "greater than 0", p.transition,
+                                    may_jump ? "" : ": the driver is enforced at acceleration "
+                                                    "level, so a speed cannot jump"));
+      from_zero(p.t);
+      increasing(p.t, p.transition, "steps: the times");
+      return;
+  }
+}
+
+// Manufacturing errors (MODEL.md §11): lengths, and no part turned inside out.
+void check_errors(Checker& check, const GearboxOptions& g) {
+  const ErrorOptions& e = g.errors;
+  auto per_sleeve = [&](std::string_view key, const PerSleeve& p) {
+    const size_t n = p.values.size();
+    if (n > 1 && n != static_cast<size_t>(g.sleeves)) {
+      check.fail(key, fmt::format("expected one value for every sleeve or a list of "
+                                  "gearbox.sleeves = {} values (got {} values)", g.sleeves, n));
+      return false;
+    }
+    return true;
+  };
+  // The first written value (for one sleeve, or for all) that leaves base + value <= 0.
+  auto above_zero = [&](std::string_view key, const PerSleeve& p, double base, const char* what) {
+    for (size_t i = 0; i < p.values.size(); ++i)
+      if (!(base + p.values[i] > 0)) {
+        const std::string which =
+            p.values.size() == 1 ? "every sleeve" : fmt::format("sleeve {}", i + 1);
+        check.fail(key, fmt::format("{} {} = {} m: it must stay above 0", which, what,
+                                    base + p.values[i]));
+        return;
+      }
+  };
+  if (per_sleeve("gearbox.errors.sleeve_radius", e.sleeve_radius))
+    above_zero("gearbox.errors.sleeve_radius", e.sleeve_radius, g.sleeve_radius,
+               "has radius q + dr");
+  per_sleeve("gearbox.errors.sleeve_tangential", e.sleeve_tangential);
+  if (per_sleeve("gearbox.errors.sleeve_radial", e.sleeve_radial))
+    above_zero("gearbox.errors.sleeve_radial", e.sleeve_radial,
+               g.eccentricity * g.sleeves / g.short_width, "sits from the axis at R_p + dR");
+  if (!(g.eccentricity + e.eccentricity > 0))
+    check.fail("gearbox.errors.eccentricity",
+               fmt::format("the cams' eccentricity e + de = {} m must stay above 0",
+                           g.eccentricity + e.eccentricity));
+  // The holes are cut for e: a larger cam eccentricity presses every pin into its hole.
+  if (!(e.eccentricity <= g.output.hole_clearance))
+    check.fail("gearbox.errors.eccentricity",
+               fmt::format("must be at most gearbox.output.hole_clearance = {} m (got {} m): a "
+                           "cam eccentricity above the holes' e presses every output pin into "
+                           "its hole at any angle", g.output.hole_clearance, e.eccentricity));
+  if (!(std::abs(e.phase) < dm::pi / (g.sleeves - 1)))
+    check.fail("gearbox.errors.phase",
+               fmt::format("must be less than half a lobe, pi / z_s = {:.6g} rad, in size (got {})",
+                           dm::pi / (g.sleeves - 1), e.phase));
+}
+
 }  // namespace
 
 std::vector<CaseProblem> validate(const Case& c) {
@@ -77,6 +218,13 @@ std::vector<CaseProblem> validate(const Case& c) {
       if (v) bad(*v);
     }
     if constexpr (std::is_same_v<T, std::array<double, 2>>) bad(v[0]), bad(v[1]);
+    if constexpr (std::is_same_v<T, PerSleeve>)
+      for (double x : v.values) bad(x);
+    if constexpr (std::is_same_v<T, TimeProfile>) {
+      for (double x : {v.value, v.transition, v.mean, v.amplitude, v.frequency, v.phase}) bad(x);
+      for (double x : v.t) bad(x);
+      for (double x : v.v) bad(x);
+    }
   };
   for_each_key(c, finite_key);
   if (!finite) return problems;
@@ -97,7 +245,8 @@ std::vector<CaseProblem> validate(const Case& c) {
     thread_local double last_limit = undercut_limit(last);
     if (g.eccentricity != last.eccentricity || g.sleeves != last.sleeves ||
         g.short_width != last.short_width || g.backlash.offset != last.backlash.offset) {
-      last = g;
+      last.eccentricity = g.eccentricity, last.sleeves = g.sleeves;
+      last.short_width = g.short_width, last.backlash.offset = g.backlash.offset;
       last_limit = undercut_limit(g);
     }
     const double limit = last_limit;
@@ -112,6 +261,7 @@ std::vector<CaseProblem> validate(const Case& c) {
   check.gt("gearbox.output.pin_circle_radius", o.pin_circle_radius, 0);
   check.gt("gearbox.output.sleeve_radius", o.sleeve_radius, 0);
   check.ge("gearbox.output.hole_clearance", o.hole_clearance, 0);
+  check_errors(check, g);
 
   const auto& p = c.profile;
   check.ge("profile.points", p.points, 3);
@@ -169,8 +319,16 @@ std::vector<CaseProblem> validate(const Case& c) {
     check.fail("stiffness.k_max", fmt::format("must be at least stiffness.k_min = {} (got {})",
                                               *s.k_min, *s.k_max));
 
-  check.ge("drive.speed_rpm", c.drive.speed_rpm, 0);
+  if (c.drive.speed_rpm.constant())
+    check.ge("drive.speed_rpm", c.drive.speed_rpm.value, 0);
+  else  // the driver is enforced at acceleration level: the speed cannot jump
+    check_profile(check, "drive.speed_rpm", c.drive.speed_rpm, false);
   check.ge("drive.ramp_time", c.drive.ramp_time, 0);
+  check_profile(check, "load.torque", c.load.torque, true);
+  if (c.analysis == Analysis::static_ && !c.load.torque.constant())
+    check.fail("load.torque", fmt::format("must be a constant with analysis: static (got a {} "
+                                          "profile): a static equilibrium has one load",
+                                          shape_names()[static_cast<size_t>(c.load.torque.shape)]));
 
   const auto& v = c.solver;
   check.gt("solver.dt", v.dt, 0);

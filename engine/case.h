@@ -22,6 +22,7 @@ enum class ContactSearch { window, brute, exact };
 enum class StiffnessModel { hertz, constant };
 enum class Ramp { cubic, linear };
 enum class Integrator { rk2, rk2_midpoint, rk4, dopri5 };
+enum class Analysis { dynamic, static_ };
 
 // The YAML spelling of each enumerator, in declaration order.
 std::span<const std::string_view> enum_names(Discretization);
@@ -33,6 +34,7 @@ std::span<const std::string_view> enum_names(ContactSearch);
 std::span<const std::string_view> enum_names(StiffnessModel);
 std::span<const std::string_view> enum_names(Ramp);
 std::span<const std::string_view> enum_names(Integrator);
+std::span<const std::string_view> enum_names(Analysis);
 template <class E>
 std::string_view enum_name(E e) {
   return enum_names(e)[static_cast<size_t>(e)];
@@ -50,6 +52,27 @@ struct OutputMechanism {
   double hole_clearance = 0.0;       // [m], hole radius r_h = r_s + e + clearance
 };
 
+// A value per external sleeve, as written: none (0 for every sleeve, the default), one
+// value for every sleeve, or gearbox.sleeves values (validate() checks the length). The
+// forms that give the same values are one job: canonical() is what identifies it.
+struct PerSleeve {
+  std::vector<double> values;
+  double at(int k) const { return values.empty() ? 0.0 : values[values.size() == 1 ? 0 : k]; }
+  bool zero() const;  // every value 0 (also when none is written)
+  // Empty when every value is 0, one value when all are equal, else the list; -0 is 0.
+  std::vector<double> canonical() const;
+  friend bool operator==(const PerSleeve& a, const PerSleeve& b);
+};
+
+// Manufacturing errors (MODEL.md §11), all 0 by default: the nominal gearbox bit for bit.
+struct ErrorOptions {
+  PerSleeve sleeve_radius;      // dr_k [m]: external sleeve k has radius q + dr_k
+  PerSleeve sleeve_radial;      // [m]: its centre at R_p + dR_k from the axis (+ outward)
+  PerSleeve sleeve_tangential;  // [m]: and moved by dT_k along its circle (+ counter-clockwise)
+  double eccentricity = 0.0;    // de [m]: both cams at e + de (the wheels are cut for e)
+  double phase = 0.0;           // [rad]: wheel 2's cam at pi + phase on the input shaft
+};
+
 struct GearboxOptions {
   double eccentricity = 0.0028;  // e [m]
   int sleeves = 16;              // z_k external sleeves; lobes z_s = z_k - 1
@@ -57,7 +80,29 @@ struct GearboxOptions {
   double sleeve_radius = 0.006;  // q [m], external sleeve
   Backlash backlash;
   OutputMechanism output;
+  ErrorOptions errors;
 };
+
+// A value that may change with time: a constant (a number in a case file, as before) or a
+// profile of the time t [s]. Outside its points a ramp, table or steps profile holds its
+// first value before and its last after.
+struct TimeProfile {
+  enum class Shape { constant, ramp, sine, table, steps };
+  Shape shape = Shape::constant;
+  double value = 0.0;  // constant
+  // ramp: linear from (t[0], v[0]) to (t[1], v[1]); table: the points (t[i], v[i]), linear
+  // between; steps: v[0], then v[i] from t[i-1] on (one time fewer than values), each
+  // change a cubic STEP that takes `transition` seconds.
+  std::vector<double> t, v;
+  double transition = 0.0;                                       // [s] steps
+  double mean = 0.0, amplitude = 0.0, frequency = 0.0, phase = 0.0;  // sine: mean + amplitude
+                                                                     // sin(2 pi frequency t + phase)
+  TimeProfile() = default;
+  TimeProfile(double constant) : value(constant) {}  // NOLINT: a number is a constant
+  bool constant() const { return shape == Shape::constant; }
+  friend bool operator==(const TimeProfile&, const TimeProfile&) = default;
+};
+std::span<const std::string_view> shape_names();  // YAML spelling of TimeProfile::Shape
 
 struct ProfileOptions {
   Discretization discretization = Discretization::arc_length;
@@ -111,13 +156,17 @@ struct StiffnessOptions {
 };
 
 struct DriveOptions {
-  double speed_rpm = 500.0;
-  double ramp_time = 0.2;  // [s] from rest to full speed
+  TimeProfile speed_rpm = 500.0;  // a profile from t = 0 replaces the ramp below
+  double ramp_time = 0.2;         // [s] from rest to a constant speed
   Ramp ramp = Ramp::cubic;
 };
 
 struct LoadOptions {
-  double torque = 22.0;  // [N m] on the output shaft, opposing its rotation
+  TimeProfile torque = 22.0;  // [N m] on the output shaft, opposing its rotation
+};
+
+struct StaticOptions {
+  double input_angle = 0.0;  // phi_in [rad], held (analysis: static)
 };
 
 struct BaumgarteOptions {
@@ -162,6 +211,8 @@ struct Case {
   StiffnessOptions stiffness;
   DriveOptions drive;
   LoadOptions load;
+  Analysis analysis = Analysis::dynamic;  // static: the equilibrium under load (MODEL.md §11)
+  StaticOptions static_;
   SolverOptions solver;
   FailureOptions failure;
   MetricsOptions metrics;
@@ -180,7 +231,8 @@ std::vector<CaseProblem> validate(const Case& c);
 double undercut_limit(const GearboxOptions& g);
 
 // Calls f(key, member) for every case key, in one fixed order. member is a reference to a
-// double, int, enum, std::optional<double> or std::array<double, 2>. Case_ may be const.
+// double, int, enum, std::optional<double>, std::array<double, 2>, PerSleeve or
+// TimeProfile. Case_ may be const.
 template <class Case_, class F>
 void for_each_key(Case_& c, F&& f) {
   auto& g = c.gearbox;
@@ -194,6 +246,11 @@ void for_each_key(Case_& c, F&& f) {
   f("gearbox.output.pin_circle_radius", g.output.pin_circle_radius);
   f("gearbox.output.sleeve_radius", g.output.sleeve_radius);
   f("gearbox.output.hole_clearance", g.output.hole_clearance);
+  f("gearbox.errors.sleeve_radius", g.errors.sleeve_radius);
+  f("gearbox.errors.sleeve_radial", g.errors.sleeve_radial);
+  f("gearbox.errors.sleeve_tangential", g.errors.sleeve_tangential);
+  f("gearbox.errors.eccentricity", g.errors.eccentricity);
+  f("gearbox.errors.phase", g.errors.phase);
   auto& p = c.profile;
   f("profile.discretization", p.discretization);
   f("profile.points", p.points);
@@ -237,6 +294,8 @@ void for_each_key(Case_& c, F&& f) {
   f("drive.ramp_time", c.drive.ramp_time);
   f("drive.ramp", c.drive.ramp);
   f("load.torque", c.load.torque);
+  f("analysis", c.analysis);
+  f("static.input_angle", c.static_.input_angle);
   auto& v = c.solver;
   f("solver.integrator", v.integrator);
   f("solver.dt", v.dt);

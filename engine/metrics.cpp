@@ -107,6 +107,47 @@ constexpr MetricDefinition kMetrics[] = {
      [](const In& in) { return Opt(static_cast<double>(in.steps)); }},
     {"rejected_steps", "Rejected steps", "", "rejected integrator steps (dopri5)", 1,
      [](const In& in) { return Opt(static_cast<double>(in.rejected_steps)); }},
+    // What a designer measures (MODEL.md §11); the static analysis sets its own values.
+    {"te_mean", "Transmission error, mean (wind-up)", "arcsec",
+     "mean transmission error, the loaded wind-up (> 0: the output lags)", 1,
+     [](const In& in) { return windowed(in, in.te.mean); }},
+    {"te_p2p", "Transmission error, peak to peak", "arcsec",
+     "transmission error ripple, largest minus smallest", 1,
+     [](const In& in) { return windowed(in, in.te.max - in.te.min); }},
+    {"te_rms", "Transmission error, RMS about the mean", "arcsec",
+     "transmission error ripple, root mean square about the mean", 1,
+     [](const In& in) { return windowed(in, in.te.std()); }},
+    {"sleeves_in_contact_mean", "External sleeves in contact per wheel, mean", "",
+     "external sleeves in contact (penetration > 0) per wheel, mean over both wheels", 1,
+     [](const In& in) { return windowed(in, in.sleeves.mean); }},
+    {"sleeves_in_contact_min", "External sleeves in contact per wheel, fewest", "",
+     "fewest external sleeves in contact of either wheel", 1,
+     [](const In& in) { return windowed(in, in.sleeves.min); }},
+    {"sleeves_in_contact_max", "External sleeves in contact per wheel, most", "",
+     "most external sleeves in contact of either wheel", 1,
+     [](const In& in) { return windowed(in, in.sleeves.max); }},
+    {"load_share_max", "Largest load share of one sleeve", "",
+     "largest share of one external sleeve in its wheel's total normal force", 1,
+     [](const In& in) { return windowed(in, in.load_share); }},
+    {"cam_force_mean", "Cam (eccentric bearing) force, mean", "N",
+     "magnitude of the mean cam force in the cam frame, mean over both wheels", 1,
+     [](const In& in) {
+       double sum = 0.0;
+       for (const auto& w : in.cam_sum)
+         sum += 0.5 * std::sqrt(w[0] * w[0] + w[1] * w[1]) / in.cam_weight;
+       return when(in.rows > 0 && in.cam_weight > 0.0, sum);
+     }},
+    {"cam_force_max", "Cam (eccentric bearing) force, peak", "N",
+     "largest cam force on either wheel", 1,
+     [](const In& in) { return windowed(in, in.peak_cam_force); }},
+    {"torsional_stiffness", "Torsional stiffness", "N m/arcmin",
+     "static: slope of torque against output angle between T/2 and T", 1,
+     [](const In&) { return Opt(); }},
+    {"lost_motion", "Lost motion", "arcmin",
+     "static: output angle between +3% and −3% of T", 1, [](const In&) { return Opt(); }},
+    {"lost_motion_rigid", "Rigid lost motion (backlash)", "arcmin",
+     "static: range of output angles at which nothing penetrates", 1,
+     [](const In&) { return Opt(); }},
 };
 
 }  // namespace
@@ -144,6 +185,22 @@ void MetricsAccumulator::add(std::span<const double> row, double h, const Evalua
     ++in_.contacts;
     in_.bounded += end.bounded[p];
   }
+  in_.te.add(h, row[kTe]);
+  for (int w = 0; w < kWheels; ++w) {
+    double n = 0.0, total = 0.0, largest = 0.0;
+    for (int k = 0; k < m_.sleeves_ext; ++k) {
+      const int p = m_.pair_ext(w, k);
+      n += end.contact[p];
+      total += end.force[p];
+      largest = std::max(largest, end.force[p]);
+    }
+    in_.sleeves.add(h, n);
+    if (total > 0.0) in_.load_share = std::max(in_.load_share, largest / total);
+    in_.cam_sum[w][0] += h * r_.cam_force(w)[0];
+    in_.cam_sum[w][1] += h * r_.cam_force(w)[1];
+  }
+  in_.cam_weight += h;
+  in_.peak_cam_force = std::max({in_.peak_cam_force, row[kCamForce1], row[kCamForce2]});
   in_.peak_force_ext = std::max(in_.peak_force_ext, row[kForceExtMax]);
   in_.peak_force_int = std::max(in_.peak_force_int, row[kForceIntMax]);
   in_.peak_penetration_ext = std::max(in_.peak_penetration_ext, row[kPenetrationExtMax]);

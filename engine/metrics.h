@@ -47,6 +47,13 @@ struct MetricInputs {
   double work_in = 0.0, work_out = 0.0, dissipated = 0.0;
   double first_kinetic = 0.0, first_elastic = 0.0, last_kinetic = 0.0, last_elastic = 0.0;
   double constraint_violation = 0.0;  // over the whole run
+  // What a designer measures (MODEL.md §11).
+  Statistic te;              // [arcsec]
+  Statistic sleeves;         // external sleeves in contact, per wheel (both wheels)
+  double load_share = 0.0;   // largest share of one sleeve in its wheel's normal force
+  double cam_sum[2][2] = {};  // (wheels) h-weighted sums of the cam-frame cam force [N s]
+  double cam_weight = 0.0;   // [s]
+  double peak_cam_force = 0.0;  // [N]
 };
 
 struct MetricDefinition {

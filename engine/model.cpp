@@ -5,7 +5,9 @@
 #include <limits>
 
 #include "engine/detmath.h"
+#include "engine/static.h"
 #include "engine/tableau.h"
+#include "engine/time_profile.h"
 
 // Only basic IEEE-754 operations, std::sqrt and cyclo::dm below (MODEL.md §9).
 
@@ -39,9 +41,29 @@ double pitch_radius(const GearboxOptions& g) {
   return g.eccentricity * g.sleeves / g.short_width;
 }
 
-// The cams on the input shaft, for wheels 1 and 2 [rad].
+// The cams on the input shaft, for wheels 1 and 2 [rad], as designed.
 double cam_angle_of(int wheel) {
   return dm::pi * wheel;
+}
+
+// As made: wheel 2's cam with its phase error (MODEL.md §11).
+double cam_angle_made(const GearboxOptions& g, int wheel) {
+  return cam_angle_of(wheel) + (wheel == 1 ? g.errors.phase : 0.0);
+}
+
+// External sleeve k's pin in the housing, with its radial and tangential errors [m].
+Eigen::Vector2d sleeve_pin(const GearboxOptions& g, int k) {
+  const double angle = kTwoPi * k / g.sleeves, rp = pitch_radius(g);
+  const double dr = g.errors.sleeve_radial.at(k), dt = g.errors.sleeve_tangential.at(k);
+  if (dr == 0.0 && dt == 0.0) return polar(rp, angle);
+  double s, c;
+  dm::sincos(angle, &s, &c);
+  return {(rp + dr) * c - dt * s, (rp + dr) * s + dt * c};
+}
+
+bool has_errors(const ErrorOptions& e) {
+  return !e.sleeve_radius.zero() || !e.sleeve_radial.zero() || !e.sleeve_tangential.zero() ||
+         e.eccentricity != 0.0 || e.phase != 0.0;
 }
 
 // Bodies and joints of MODEL.md §5, in the body order of Model.
@@ -64,12 +86,12 @@ Multibody gearbox_mechanism(const Case& c) {
   driver.child = Model::kInput;
   joints.push_back(driver);
   for (int w = 0; w < kWheels; ++w)
-    revolute(Model::kInput, Model::kWheel0 + w, polar(g.eccentricity, cam_angle_of(w)));
+    revolute(Model::kInput, Model::kWheel0 + w,
+             polar(g.eccentricity + g.errors.eccentricity, cam_angle_made(g, w)));
   revolute(-1, Model::kOutput, Eigen::Vector2d::Zero());
-  const double rp = pitch_radius(g);
   for (int k = 0; k < g.sleeves; ++k) {
     bodies.push_back({b.sleeve_ext.mass, b.sleeve_ext.inertia});
-    revolute(-1, static_cast<int>(bodies.size()) - 1, polar(rp, kTwoPi * k / g.sleeves));
+    revolute(-1, static_cast<int>(bodies.size()) - 1, sleeve_pin(g, k));
   }
   for (const Eigen::Vector2d& pin : pins(g.output)) {
     bodies.push_back({b.sleeve_int.mass, b.sleeve_int.inertia});
@@ -86,8 +108,11 @@ Model::Model(const Case& c)
       tableau(&cyclo::tableau(c.solver.integrator)),
       profile(build_profile(c.gearbox, c.profile, c.stiffness.r_max)),
       profile_index(build_profile_index(profile)),
-      exact_search(c.contact.search == ContactSearch::exact ? build_exact_search(c.gearbox)
-                                                            : ExactSearch{}),
+      // The static analysis and the assembly with errors use the continuous profile too.
+      exact_search(c.contact.search == ContactSearch::exact || c.analysis == Analysis::static_ ||
+                           has_errors(c.gearbox.errors)
+                       ? build_exact_search(c.gearbox)
+                       : ExactSearch{}),
       sleeves_ext(c.gearbox.sleeves),
       sleeves_int(c.gearbox.output.pins),
       lobes(c.gearbox.sleeves - 1),
@@ -101,12 +126,22 @@ Model::Model(const Case& c)
       mechanism(gearbox_mechanism(c)) {
   const GearboxOptions& g = c.gearbox;
   driver_row = mechanism.joint_row(1);
+  for (int w = 0; w < kWheels; ++w) cam_row[w] = mechanism.joint_row(2 + w);
+  errors = has_errors(g.errors);
+  cam_radius = g.eccentricity + g.errors.eccentricity;
+  for (int k = 0; k < sleeves_ext; ++k) {
+    sleeve_radius.push_back(sleeve_radius_ext + g.errors.sleeve_radius.at(k));
+    sleeve_centre.push_back(sleeve_pin(g, k));
+  }
+  if (errors)  // the exact search's reach (engine/exact_contact.h) for the largest sleeve
+    exact_search.sleeve_radius = *std::max_element(sleeve_radius.begin(), sleeve_radius.end());
   // Conjugate assembly (MODEL.md §1): a wheel centred at e (cos phi, sin phi) touches every
   // sleeve when turned by -(phi + pi)/z_s; the holes then sit at pin + wheel centre.
-  const std::vector<Eigen::Vector2d> pin = pins(g.output);
+  pin = pins(g.output);
   for (int w = 0; w < kWheels; ++w) {
-    cam_angle[w] = cam_angle_of(w);
-    wheel_angle0[w] = -(cam_angle[w] + dm::pi) / lobes;
+    cam_angle[w] = cam_angle_made(g, w);
+    dm::sincos(cam_angle[w], &cam_turn[w].y(), &cam_turn[w].x());
+    wheel_angle0[w] = -(cam_angle_of(w) + dm::pi) / lobes;
     double s, co;
     dm::sincos(-wheel_angle0[w], &s, &co);
     for (const Eigen::Vector2d& p : pin)
@@ -124,17 +159,34 @@ Model::Model(const Case& c)
   hole_stiffness = internal_stiffness(stiffness, sleeve_radius_int, hole_radius);
   if (!hertz) hole_stiffness.radius_bounded = false;
 
-  // At rest, input shaft at angle 0: the positions every joint prescribes.
+  // At rest, input shaft at angle 0: the positions every joint prescribes, the wheels at
+  // their conjugate angles; with errors, where the assembly puts them (MODEL.md §11).
   const int nb = mechanism.bodies();
   initial_state = Eigen::VectorXd::Zero(6 * nb);
-  for (int w = 0; w < kWheels; ++w) {
-    const Eigen::Vector2d centre = polar(g.eccentricity, cam_angle[w]);
-    initial_state.segment<3>(3 * (kWheel0 + w)) << centre.x(), centre.y(), wheel_angle0[w];
+  std::array<double, kWheels> wheel_angle;
+  double output_angle = 0.0;
+  for (int w = 0; w < kWheels; ++w) wheel_angle[w] = -(cam_angle[w] + dm::pi) / lobes;
+  if (errors) {
+    const Assembly a = assemble(*this, 0.0);
+    assembly_problem = a.problem;
+    if (a.problem.empty()) wheel_angle = a.wheel_angle, output_angle = a.output_angle;
   }
-  const double rp = pitch_radius(g);
+  te_reference = output_angle;
+  for (int w = 0; w < kWheels; ++w) {
+    const Eigen::Vector2d centre = polar(cam_radius, cam_angle[w]);
+    initial_state.segment<3>(3 * (kWheel0 + w)) << centre.x(), centre.y(), wheel_angle[w];
+  }
   for (int k = 0; k < sleeves_ext; ++k)
-    initial_state.segment<2>(3 * (kSleeveExt0 + k)) = polar(rp, kTwoPi * k / sleeves_ext);
-  for (int j = 0; j < sleeves_int; ++j) initial_state.segment<2>(3 * (sleeve_int0() + j)) = pin[j];
+    initial_state.segment<2>(3 * (kSleeveExt0 + k)) = sleeve_centre[k];
+  std::vector<Eigen::Vector2d> pin_now = pin;  // the pins where the output stands
+  if (output_angle != 0.0) {
+    double so, co;
+    dm::sincos(output_angle, &so, &co);
+    for (Eigen::Vector2d& p : pin_now) p = Eigen::Vector2d(co * p.x() - so * p.y(), so * p.x() + co * p.y());
+  }
+  initial_state[3 * kOutput + 2] = output_angle;
+  for (int j = 0; j < sleeves_int; ++j)
+    initial_state.segment<2>(3 * (sleeve_int0() + j)) = pin_now[j];
   // With an instantaneous start (ramp_time 0) the gearbox starts in its rigid conjugate
   // motion at full speed: an acceleration-level driver cannot make the speed jump.
   const double omega_in = drive_motion(c.drive, 0.0).speed, omega_out = -omega_in / lobes;
@@ -142,13 +194,13 @@ Model::Model(const Case& c)
     double* v = initial_state.data() + 3 * nb;
     v[3 * kInput + 2] = omega_in;
     for (int w = 0; w < kWheels; ++w) {
-      const Eigen::Vector2d u = omega_in * perp(polar(g.eccentricity, cam_angle[w]));
+      const Eigen::Vector2d u = omega_in * perp(polar(cam_radius, cam_angle[w]));
       v[3 * (kWheel0 + w)] = u.x(), v[3 * (kWheel0 + w) + 1] = u.y();
       v[3 * (kWheel0 + w) + 2] = omega_out;
     }
     v[3 * kOutput + 2] = omega_out;
     for (int j = 0; j < sleeves_int; ++j) {
-      const Eigen::Vector2d u = omega_out * perp(pin[j]);
+      const Eigen::Vector2d u = omega_out * perp(pin_now[j]);
       v[3 * (sleeve_int0() + j)] = u.x(), v[3 * (sleeve_int0() + j) + 1] = u.y();
     }
   }
@@ -172,7 +224,10 @@ Evaluation::Evaluation(const Model& m)
       force(m.pairs(), 0.0),
       dissipation(m.pairs(), 0.0),
       parameter(kWheels * m.sleeves_ext, kNoParameter),
-      sleeve_force(m.sleeves_ext + m.sleeves_int, Eigen::Vector2d::Zero()) {}
+      sleeve_force(m.sleeves_ext + m.sleeves_int, Eigen::Vector2d::Zero()) {
+  cam_force.fill(Eigen::Vector2d::Zero());
+  contact_force.fill(Eigen::Vector2d::Zero());
+}
 
 Workspace::Workspace(const Model& m)
     : solver(m.mechanism),
@@ -183,7 +238,11 @@ Workspace::Workspace(const Model& m)
       hint_in_contact(kWheels * m.sleeves_ext, 0) {}
 
 DriverMotion drive_motion(const DriveOptions& d, double t) {
-  const double omega = d.speed_rpm * kTwoPi / 60.0;  // [rad/s]
+  if (!d.speed_rpm.constant()) {  // from t = 0, no ramp: [rpm] to [rad/s]
+    const ProfileValue p = evaluate(d.speed_rpm, t);
+    return {p.integral * kTwoPi / 60.0, p.value * kTwoPi / 60.0, p.rate * kTwoPi / 60.0};
+  }
+  const double omega = d.speed_rpm.value * kTwoPi / 60.0;  // [rad/s]
   const double T = d.ramp_time;
   if (t >= T) return {omega * (0.5 * T + (t - T)), omega, 0.0};  // both ramps cover omega T/2
   if (t <= 0.0) return {};
@@ -192,6 +251,10 @@ DriverMotion drive_motion(const DriveOptions& d, double t) {
   // Speed omega (3s^2 - 2s^3); the angle is its exact integral.
   return {omega * T * s * s * s * (1.0 - 0.5 * s), omega * s * s * (3.0 - 2.0 * s),
           omega / T * 6.0 * s * (1.0 - s)};
+}
+
+double load_torque(const LoadOptions& l, double t) {
+  return l.torque.constant() ? l.torque.value : evaluate(l.torque, t).value;
 }
 
 namespace {
@@ -298,7 +361,7 @@ void exact_external_contact(const Model& m, const ContactHistory& history, const
   const int p = m.pair_ext(w, k);
   const ExactPoint e = deepest_point_exact(m.exact_search, sx, sy, history.parameter[p]);
   out.parameter[p] = e.searched ? e.t : kNoParameter;
-  const double q = m.sleeve_radius_ext;
+  const double q = m.sleeve_radius[k];
   const double penetration = q - e.distance;  // computed once, here
   clear_pair(out, p);
   if (!(penetration > 0.0)) return;
@@ -337,7 +400,7 @@ void external_contact(const Model& m, const ContactHistory& history, const Wheel
       brute ? nearest_point_brute(prof, sx, sy)
             : nearest_point_window(prof, m.profile_index, sx, sy,
                                    ws.hint_in_contact[hp] ? ws.hint[hp] : -1);
-  const double q = m.sleeve_radius_ext;
+  const double q = m.sleeve_radius[k];
   const double penetration = q - std::sqrt(nearest.distance2);  // computed once, here
   ws.hint[hp] = nearest.index;
   ws.hint_in_contact[hp] = penetration > 0.0;
@@ -346,16 +409,26 @@ void external_contact(const Model& m, const ContactHistory& history, const Wheel
 
   Contact c{m, ws.force, Model::kWheel0 + w, sb, wf.body, sleeve, out.sleeve_force[k]};
   const double* v0 = history.in_contact[p] ? &history.impact_velocity[p] : nullptr;
+  // K at profile point i: the table's, or for a sleeve of another radius its own.
+  const bool nominal = q == m.sleeve_radius_ext;
+  auto stiffness = [&](int i) {
+    if (nominal) return ContactStiffness{m.profile_stiffness[i], 0.0, m.profile_bounded[i] != 0};
+    ContactStiffness k = external_stiffness(m.stiffness, prof.R[i], q);
+    k.radius_bounded = m.stiffness.model == StiffnessModel::hertz &&
+                       (prof.bounded[i] || k.radius_bounded);
+    return k;
+  };
   // The force at profile point i, inside the sleeve by delta (its own distance, d2).
   auto point = [&](int i, double delta, double d2) {
     const double dist = std::sqrt(d2);
     const Eigen::Vector2d normal = wf.to_global({(prof.x[i] - sx) / dist, (prof.y[i] - sy) / dist});
     const Eigen::Vector2d wheel_point = wf.body.centre + wf.to_global({prof.x[i], prof.y[i]});
-    return add_point_force(c, p, m.profile_stiffness[i], delta, v0, normal, wheel_point, q, out);
+    return add_point_force(c, p, stiffness(i).stiffness, delta, v0, normal, wheel_point, q, out);
   };
   const int deepest = nearest.index;
   const PointForce f = point(deepest, penetration, nearest.distance2);
-  record_pair(out, p, m.profile_bounded[deepest], penetration, m.profile_stiffness[deepest], f);
+  const ContactStiffness K = stiffness(deepest);
+  record_pair(out, p, K.radius_bounded, penetration, K.stiffness, f);
   if (m.options.contact.points == ContactPoints::deepest) return;
 
   // contact.points: all. The interfering run around the deepest point, then (brute force
@@ -426,7 +499,7 @@ void evaluate(const Model& m, const ContactHistory& history, double t, const Eig
     dm::sincos(y[3 * b + 2], &wheel[w].sin, &wheel[w].cos);
   }
   std::fill(ws.force.begin(), ws.force.end(), 0.0);
-  ws.force[3 * Model::kOutput + 2] = m.options.load.torque;  // opposes the output's -z turn
+  ws.force[3 * Model::kOutput + 2] = load_torque(m.options.load, t);  // opposes the -z turn
   for (Eigen::Vector2d& f : out.sleeve_force) f.setZero();
 
   // Contact search and contact forces.
@@ -441,6 +514,22 @@ void evaluate(const Model& m, const ContactHistory& history, double t, const Eig
   dydt.head(nq) = y.tail(nq);
   m.mechanism.solve(y.data(), y.data() + nq, {&drive, 1}, ws.force.data(), dydt.data() + nq,
                     ws.lambda.data(), ws.solver);
+
+  // Cam (eccentric bearing) forces, from the multipliers of the cam joints (D^T lambda is
+  // the constraint force on the wheel), and the wheels' contact resultants, in the cam frame:
+  // the input's angle plus the cam's, whose cos and sin the solve has just computed.
+  const double ci = ws.solver.rotation[2 * Model::kInput];
+  const double si = ws.solver.rotation[2 * Model::kInput + 1];
+  for (int w = 0; w < kWheels; ++w) {
+    const double c = ci * m.cam_turn[w].x() - si * m.cam_turn[w].y();
+    const double s = si * m.cam_turn[w].x() + ci * m.cam_turn[w].y();
+    auto to_cam = [&](double fx, double fy) {
+      return Eigen::Vector2d(c * fx + s * fy, c * fy - s * fx);
+    };
+    const int row = m.cam_row[w], b = 3 * (Model::kWheel0 + w);
+    out.cam_force[w] = to_cam(ws.lambda[row], ws.lambda[row + 1]);
+    out.contact_force[w] = to_cam(ws.force[b], ws.force[b + 1]);
+  }
 
   // Moments and powers (MODEL.md §7), forces taken at the sleeve centres.
   out.torque_in = ws.lambda[m.driver_row];

@@ -18,6 +18,7 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <string>
 #include <vector>
 
 #include "engine/case.h"
@@ -44,12 +45,22 @@ struct Model {
   ExactSearch exact_search;                                 // search: exact only, else empty
   int sleeves_ext = 0, sleeves_int = 0;                     // z_k, pins
   int lobes = 0;                                            // z_s
-  double sleeve_radius_ext = 0.0;                           // q [m]
+  double sleeve_radius_ext = 0.0;                           // q [m], nominal
   double sleeve_radius_int = 0.0;                           // r_s [m]
   double hole_radius = 0.0;                                 // r_h [m]
   std::array<double, kWheels> cam_angle{};                  // [rad] on the input shaft: 0, pi
   std::array<double, kWheels> wheel_angle0{};               // [rad] conjugate angle at phi_in = 0
   std::array<std::vector<Eigen::Vector2d>, kWheels> holes;  // (pins) centres, wheel frame [m]
+  std::vector<Eigen::Vector2d> pin;                         // (pins) output frame [m]
+
+  // Manufacturing errors (MODEL.md §11; all zero: the nominal gearbox, bit for bit).
+  bool errors = false;                        // any error is not zero
+  double cam_radius = 0.0;                    // e + de [m]
+  std::vector<double> sleeve_radius;          // (z_k) q + dr_k [m]
+  std::vector<Eigen::Vector2d> sleeve_centre; // (z_k) external sleeve pins, global [m]
+  std::array<Eigen::Vector2d, kWheels> cam_turn;  // cos, sin of cam_angle (the cam frame)
+  std::string assembly_problem;  // why no assembly without penetration exists, else empty
+  double te_reference = 0.0;     // [rad] phi_out + phi_in / z_s at t = 0 (the assembly's)
 
   // Contact laws (MODEL.md §4).
   NormalLaw law;
@@ -65,6 +76,7 @@ struct Model {
   int sleeve_int0() const { return kSleeveExt0 + sleeves_ext; }
   Multibody mechanism;
   int driver_row = 0;             // row of lambda holding the driver's torque
+  std::array<int, kWheels> cam_row{};  // first row of each wheel's cam joint (x, y)
   Eigen::VectorXd initial_state;  // (2 x coordinates) q then v: conjugate assembly,
                                   // at rest (moving rigidly if ramp_time is 0)
 
@@ -96,6 +108,9 @@ struct Evaluation {
   std::vector<double> elastic;                // U [J]
   std::vector<double> force;                  // F_n [N]
   std::vector<double> dissipation;            // damping and friction power [W]
+  // Per wheel, in its cam frame (x along the eccentricity, turning with the input):
+  std::array<Eigen::Vector2d, kWheels> cam_force;      // on the wheel from its cam [N]
+  std::array<Eigen::Vector2d, kWheels> contact_force;  // resultant of its contact forces [N]
   std::vector<double> parameter;              // (external pairs) exact search: t of the
                                               // deepest point [rad], NaN: not searched
   std::vector<Eigen::Vector2d> sleeve_force;  // (sleeves_ext + sleeves_int) on each sleeve [N]
@@ -116,8 +131,11 @@ struct Workspace {
   std::vector<char> hint_in_contact;  // (external pairs) the hint was a contact
 };
 
-// Driver angle, speed and acceleration at t (MODEL.md §5: STEP in speed, or linear).
+// Driver angle, speed and acceleration at t (MODEL.md §5: STEP in speed, or linear; or a
+// speed profile, MODEL.md §11).
 DriverMotion drive_motion(const DriveOptions& d, double t);
+// The load torque on the output at t [N m] (+z, opposing the output's rotation).
+double load_torque(const LoadOptions& l, double t);
 
 // The derivative dy/dt at (t, y), y = (q, v), and the evaluation's contact quantities.
 void evaluate(const Model& m, const ContactHistory& history, double t, const Eigen::VectorXd& y,

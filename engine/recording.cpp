@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "engine/detmath.h"
 #include "engine/model.h"
 #include "engine/simulate.h"
 
@@ -35,7 +36,10 @@ std::vector<std::string> names_for(int sleeves_ext, int sleeves_int) {
                                     "penetration_ext_max",
                                     "penetration_int_max",
                                     "force_ext_max",
-                                    "force_int_max"};
+                                    "force_int_max",
+                                    "te",
+                                    "cam_force_w1",
+                                    "cam_force_w2"};
   const size_t width = std::max<size_t>(2, std::to_string(sleeves_ext).size());
   for (int k = 0; k < sleeves_ext; ++k) names.push_back("force_ext_" + padded(k + 1, width));
   for (int j = 0; j < sleeves_int; ++j) names.push_back("force_int_" + std::to_string(j + 1));
@@ -81,6 +85,9 @@ void Recorder::fill_state(const Eigen::VectorXd& y) {
   row_[kPhiOut] = y[3 * Model::kOutput + 2];
   row_[kOmegaOut] = y[nq + 3 * Model::kOutput + 2];
   row_[kEnergyKinetic] = kinetic_energy(m_, y);
+  // Transmission error (MODEL.md §11) [arcsec], > 0 when the output lags.
+  constexpr double kArcsec = 180.0 * 3600.0 / dm::pi;
+  row_[kTe] = (row_[kPhiOut] + row_[kPhiIn] / m_.lobes - m_.te_reference) * kArcsec;
 }
 
 void Recorder::fill_maxima() {
@@ -121,10 +128,15 @@ void Recorder::step(double t, double h, const Eigen::VectorXd& y,
     row_[pair_column(p, kFn)] = 0.0;
     row_[pair_column(p, kDissipated)] = 0.0;  // holds the power until the energy below
   }
+  double cam[kWheels][3] = {};  // stage averages: x, y, magnitude
   for (size_t i = 0; i < stages.size(); ++i) {
     const double b = weights[i];
     if (b == 0.0) continue;
     const Evaluation& e = *stages[i];
+    for (int w = 0; w < kWheels; ++w) {
+      cam[w][0] += b * e.cam_force[w].x(), cam[w][1] += b * e.cam_force[w].y();
+      cam[w][2] += b * e.cam_force[w].norm();
+    }
     torque_in += b * e.torque_in;
     torque_out += b * e.torque_out;
     housing += b * e.housing_moment;
@@ -138,6 +150,9 @@ void Recorder::step(double t, double h, const Eigen::VectorXd& y,
       row_[pair_column(p, kDissipated)] += b * e.dissipation[p];
     }
   }
+  for (int w = 0; w < kWheels; ++w) cam_force_[w] = {cam[w][0], cam[w][1]};
+  row_[kCamForce1] = cam[0][2];
+  row_[kCamForce2] = cam[1][2];
   row_[kTorqueIn] = torque_in;
   row_[kTorqueOut] = torque_out;
   row_[kHousingMoment] = housing;

@@ -11,6 +11,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <array>
 #include <span>
 #include <string>
 #include <vector>
@@ -42,6 +43,9 @@ enum Channel : int {
   kPenetrationIntMax,
   kForceExtMax,
   kForceIntMax,
+  kTe,
+  kCamForce1,
+  kCamForce2,
   kSummaryChannels
 };
 enum PairField : int { kFn, kPenetration, kStiffness, kVn, kElastic, kDissipated, kPairFields };
@@ -59,6 +63,8 @@ class Recorder {
 
   std::span<const double> row() const { return row_; }
   int pair_column(int pair, PairField f) const { return pair0_ + kPairFields * pair + f; }
+  // The step's stage average of wheel w's cam force in its cam frame [N] (x, y).
+  const std::array<double, 2>& cam_force(int w) const { return cam_force_[w]; }
 
  private:
   void fill_state(const Eigen::VectorXd& y);
@@ -70,6 +76,7 @@ class Recorder {
   std::vector<double> pair_power_;       // (pairs) last step's dissipated power [W]
   std::vector<double> pair_dissipated_;  // (pairs) energy of the current contact [J]
   std::vector<char> pair_contact_;       // (pairs) in contact at the last row
+  std::array<std::array<double, 2>, 2> cam_force_{};  // (wheels) stage averages [N]
 };
 
 }  // namespace cyclo

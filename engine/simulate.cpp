@@ -118,6 +118,13 @@ SimulationResult simulate(const Model& m, const RunControl& control) {
   };
 
   SimulationResult result;
+  if (!m.assembly_problem.empty()) {  // the errors leave no place without penetration
+    result.termination = Termination::diverged;
+    result.failure_reason = m.assembly_problem + " at t = 0 s";
+    result.metrics = metrics.finish(false, 0.0, 0, 0);
+    result.series_fingerprint = sha.hex();
+    return result;
+  }
   rec.start(s.y, s.current());
   emit();
   if (control.sink) control.sink->row(rec.row());

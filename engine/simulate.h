@@ -28,6 +28,9 @@
 // | penetration_int_max  | m      | end  | largest internal penetration                         |
 // | force_ext_max        | N      | avg  | largest of force_ext_01..16                          |
 // | force_int_max        | N      | avg  | largest of force_int_1..8                            |
+// | te                   | arcsec | end  | transmission error phi_out + phi_in/z_s from t = 0,  |
+// |                      |        |      | > 0 when the output lags (MODEL.md §11)              |
+// | cam_force_w1, _w2    | N      | avg  | magnitude of each wheel's cam force on the wheel     |
 // | force_ext_01..16     | N      | avg  | magnitude of both wheels' resultant force on         |
 // |                      |        |      | external sleeve k (01 at angle 0, counter-clockwise) |
 // | force_int_1..8       | N      | avg  | same on internal sleeve j (pin j at 2 pi (j-1)/8)    |

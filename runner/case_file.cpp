@@ -8,6 +8,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <fstream>
 #include <sstream>
 
@@ -39,11 +40,134 @@ size_t edit_distance(std::string_view a, std::string_view b) {
   return row[b.size()];
 }
 
+constexpr const char* kProfileForms =
+    "a number, or one of {ramp: {start: S, end: S, from: V, to: V}}, {sine: {mean: V, "
+    "amplitude: V, frequency: HZ, phase: RAD}}, {table: [[S, V], ...]}, {steps: {values: "
+    "[V, ...], times: [S, ...], transition: S}}";
+
+// A map's fields by name: each read once; "" or what was expected.
+class Fields {
+ public:
+  Fields(const YAML::Node& map, std::string_view form) : map_(map), form_(form) {}
+  bool number(const char* name, double& out, bool required = true) {
+    used_.push_back(name);
+    const YAML::Node n = map_[name];
+    if (!n) {
+      if (required) fail(fmt::format("{}: {} is missing", form_, name));
+      return !required;
+    }
+    if (!read_number(n, out)) fail(fmt::format("{}: {} must be {}", form_, name, number_expected(n, "a number")));
+    return problem_.empty();
+  }
+  bool numbers(const char* name, std::vector<double>& out) {
+    used_.push_back(name);
+    const YAML::Node n = map_[name];
+    if (!n || !n.IsSequence() || n.size() == 0) {
+      fail(fmt::format("{}: {} must be a list of numbers", form_, name));
+      return false;
+    }
+    out.clear();
+    for (const auto& item : n) {
+      double x = 0;
+      if (!read_number(item, x)) {
+        fail(fmt::format("{}: {} must be a list of numbers ({} is not one)", form_, name, describe(item)));
+        return false;
+      }
+      out.push_back(x);
+    }
+    return true;
+  }
+  // "" when every field was known and read.
+  std::string finish() {
+    if (!problem_.empty()) return problem_;
+    for (const auto& item : map_) {
+      const std::string k = item.first.IsScalar() ? item.first.Scalar() : describe(item.first);
+      if (std::find(used_.begin(), used_.end(), k) == used_.end())
+        return fmt::format("{}: unknown field {} (expected {})", form_, k, fmt::join(used_, ", "));
+    }
+    return "";
+  }
+
+ private:
+  void fail(std::string m) {
+    if (problem_.empty()) problem_ = std::move(m);
+  }
+  const YAML::Node& map_;
+  std::string form_;
+  std::vector<std::string> used_;
+  std::string problem_;
+};
+
+// A time profile: a number, or a map of one shape.
+std::string convert_profile(const YAML::Node& v, TimeProfile& out) {
+  using Shape = TimeProfile::Shape;
+  double x = 0;
+  if (read_number(v, x)) {
+    out = TimeProfile(x);
+    return "";
+  }
+  if (out_of_range_number(v)) return number_expected(v, "a number");
+  const std::optional<std::string> name =
+      v.IsMap() && v.size() == 1 ? read_string(v.begin()->first) : std::nullopt;
+  if (!name) return kProfileForms;
+  const YAML::Node body = v.begin()->second;
+  TimeProfile p;
+  if (*name == "table") {
+    p.shape = Shape::table;
+    if (!body.IsSequence() || body.size() == 0) return "table: a list of points [t, value]";
+    for (const auto& point : body) {
+      double t = 0, y = 0;
+      if (!point.IsSequence() || point.size() != 2 || !read_number(point[0], t) ||
+          !read_number(point[1], y))
+        return fmt::format("table: a list of points [t, value] ({} is not one)", describe(point));
+      p.t.push_back(t), p.v.push_back(y);
+    }
+    out = std::move(p);
+    return "";
+  }
+  if (!body.IsMap()) return fmt::format("{}: a map of its fields", *name);
+  Fields f(body, *name);
+  if (*name == "ramp") {
+    p.shape = Shape::ramp;
+    p.t.resize(2), p.v.resize(2);
+    f.number("start", p.t[0]), f.number("end", p.t[1]), f.number("from", p.v[0]),
+        f.number("to", p.v[1]);
+  } else if (*name == "sine") {
+    p.shape = Shape::sine;
+    f.number("mean", p.mean), f.number("amplitude", p.amplitude),
+        f.number("frequency", p.frequency), f.number("phase", p.phase, false);
+  } else if (*name == "steps") {
+    p.shape = Shape::steps;
+    f.numbers("values", p.v), f.numbers("times", p.t), f.number("transition", p.transition);
+  } else {
+    return kProfileForms;
+  }
+  std::string problem = f.finish();
+  if (problem.empty()) out = std::move(p);
+  return problem;
+}
+
 // Converts `v` to the type of `member`; returns "" or what was expected.
 template <class T>
 std::string convert(const YAML::Node& v, T& member) {
   double x = 0;
-  if constexpr (std::is_same_v<T, double>) {
+  if constexpr (std::is_same_v<T, TimeProfile>) {
+    return convert_profile(v, member);
+  } else if constexpr (std::is_same_v<T, PerSleeve>) {
+    constexpr const char* kExpected = "a number (for every sleeve) or a list of numbers, one per sleeve";
+    if (read_number(v, x)) {
+      member.values = {x};
+    } else if (v.IsSequence() && v.size() > 0) {
+      std::vector<double> values;
+      for (const auto& item : v) {
+        if (!read_number(item, x)) return number_expected(item, kExpected);
+        values.push_back(x);
+      }
+      member.values = std::move(values);
+    } else {
+      return number_expected(v, kExpected);
+    }
+  } else if constexpr (std::is_same_v<T, double>) {
     if (!read_number(v, x)) return number_expected(v, "a number");
     member = x;
   } else if constexpr (std::is_same_v<T, int>) {
@@ -83,9 +207,50 @@ std::string convert(const YAML::Node& v, T& member) {
 // Shortest round-trip form, as JSON numbers.
 std::string number_json(double x) { return fmt::format("{}", x); }
 
+std::string numbers_json(const std::vector<double>& v) {
+  std::string out = "[";
+  for (size_t i = 0; i < v.size(); ++i) out += (i ? "," : "") + number_json(v[i]);
+  return out + "]";
+}
+
+// A profile as JSON: a constant as its number (what it was before profiles existed), a
+// shape with every field, in a fixed order.
+std::string profile_json(const TimeProfile& p) {
+  using Shape = TimeProfile::Shape;
+  switch (p.shape) {
+    case Shape::constant:
+      return number_json(p.value);
+    case Shape::ramp:
+      return fmt::format("{{\"ramp\":{{\"start\":{},\"end\":{},\"from\":{},\"to\":{}}}}}",
+                         number_json(p.t[0]), number_json(p.t[1]), number_json(p.v[0]),
+                         number_json(p.v[1]));
+    case Shape::sine:
+      return fmt::format(
+          "{{\"sine\":{{\"mean\":{},\"amplitude\":{},\"frequency\":{},\"phase\":{}}}}}",
+          number_json(p.mean), number_json(p.amplitude), number_json(p.frequency),
+          number_json(p.phase));
+    case Shape::table: {
+      std::string points;
+      for (size_t i = 0; i < p.t.size(); ++i)
+        points += fmt::format("{}[{},{}]", i ? "," : "", number_json(p.t[i]), number_json(p.v[i]));
+      return fmt::format("{{\"table\":[{}]}}", points);
+    }
+    case Shape::steps:
+      return fmt::format("{{\"steps\":{{\"values\":{},\"times\":{},\"transition\":{}}}}}",
+                         numbers_json(p.v), numbers_json(p.t), number_json(p.transition));
+  }
+  return "";
+}
+
 template <class T>
 std::string value_json(const T& v) {
-  if constexpr (std::is_same_v<T, double>) {
+  if constexpr (std::is_same_v<T, TimeProfile>) {
+    return profile_json(v);
+  } else if constexpr (std::is_same_v<T, PerSleeve>) {
+    // The canonical form: one number for all sleeves (0 for none), else the list.
+    const std::vector<double> c = v.canonical();
+    return c.size() > 1 ? numbers_json(c) : number_json(c.empty() ? 0.0 : c[0]);
+  } else if constexpr (std::is_same_v<T, double>) {
     return number_json(v);
   } else if constexpr (std::is_same_v<T, int>) {
     return std::to_string(v);
@@ -436,16 +601,29 @@ class NestedJson {
   bool first_ = true;
 };
 
+// Members held by their bytes (a sweep value, KeyValue); the others hold lists.
+template <class T>
+constexpr bool kByteMember = std::is_trivially_copyable_v<T>;
+
+// The same value: the same bytes, or (per-sleeve lists, time profiles) the same canonical form.
+template <class T>
+bool same_value(const T& a, const T& b) {
+  if constexpr (kByteMember<T>)
+    return std::memcmp(&a, &b, sizeof(T)) == 0;
+  else
+    return a == b;
+}
+
 // Whether key k with this value leaves the identity form.
 template <class T>
 bool left_out(std::string_view key, const T& member) {
   if (is_output_key(key)) return true;
   if (!is_later_key(key)) return false;
-  const Case defaults;
+  static const Case defaults;
   bool at_default = false;
   for_each_key(defaults, [&](std::string_view k, const auto& d) {
     if constexpr (std::is_same_v<std::decay_t<decltype(d)>, T>)
-      if (k == key) at_default = std::memcmp(&d, &member, sizeof(T)) == 0;
+      if (k == key) at_default = same_value(d, member);
   });
   return at_default;
 }
@@ -471,10 +649,14 @@ std::string job_hash(const Case& c, std::string_view identity_json) {
 }
 
 CaseJsonWriter::CaseJsonWriter(const Case& base) {
-  int k = 0;
   for_each_key(base, [&](std::string_view key, const auto& member) {
-    keys_.push_back({key_parts(key), key_value(base, k++), value_json(member), sizeof member,
-                     is_output_key(key), is_later_key(key)});
+    using T = std::decay_t<decltype(member)>;
+    Key entry{key_parts(key), {}, value_json(member), sizeof member, is_output_key(key),
+              is_later_key(key), {}, {}};
+    if constexpr (kByteMember<T>) std::memcpy(entry.base.bytes.data(), &member, sizeof member);
+    if constexpr (std::is_same_v<T, PerSleeve>) entry.base_sleeves = member;
+    if constexpr (std::is_same_v<T, TimeProfile>) entry.base_profile = member;
+    keys_.push_back(std::move(entry));
   });
   base_json_ = case_json(base, true);
 }
@@ -483,9 +665,16 @@ void CaseJsonWriter::write(const Case& c, std::string& identity, std::string& di
   NestedJson id, changed;
   size_t k = 0;
   for_each_key(c, [&](std::string_view key, const auto& member) {
+    using T = std::decay_t<decltype(member)>;
     const Key& entry = keys_[k++];
     if (entry.output) return;
-    const bool same = std::memcmp(entry.base.bytes.data(), &member, entry.size) == 0;
+    bool same;
+    if constexpr (kByteMember<T>)
+      same = std::memcmp(entry.base.bytes.data(), &member, entry.size) == 0;
+    else if constexpr (std::is_same_v<T, PerSleeve>)
+      same = member == entry.base_sleeves;
+    else
+      same = member == entry.base_profile;
     if (entry.later && left_out(key, member)) {
       if (!same) changed.add(entry.parts, value_json(member));
       return;
@@ -528,13 +717,44 @@ int key_index(std::string_view key) {
   return it == keys.end() ? -1 : static_cast<int>(it - keys.begin());
 }
 
+namespace {
+// A per-sleeve list or a time profile in its one-number form: the number; else nullopt.
+std::optional<double> scalar_form(const PerSleeve& p) {
+  const std::vector<double> c = p.canonical();
+  if (c.size() > 1) return std::nullopt;
+  return c.empty() ? 0.0 : c[0];
+}
+std::optional<double> scalar_form(const TimeProfile& p) {
+  if (!p.constant()) return std::nullopt;
+  return p.value;
+}
+}  // namespace
+
+bool holds_sweep_value(const Case& c, int k) {
+  bool scalar = true;
+  int i = 0;
+  for_each_key(c, [&](std::string_view, const auto& m) {
+    using T = std::decay_t<decltype(m)>;
+    if constexpr (!kByteMember<T>)
+      if (i == k) scalar = scalar_form(m).has_value();
+    ++i;
+  });
+  return scalar;
+}
+
 KeyValue key_value(const Case& c, int k) {
   KeyValue v;
   int i = 0;
   for_each_key(c, [&](std::string_view, const auto& m) {
     using T = std::decay_t<decltype(m)>;
-    static_assert(std::is_trivially_copyable_v<T> && sizeof(T) <= sizeof v.bytes);
-    if (i++ == k) std::memcpy(v.bytes.data(), &m, sizeof(T));
+    if (i++ != k) return;
+    if constexpr (kByteMember<T>) {
+      static_assert(sizeof(T) <= sizeof v.bytes);
+      std::memcpy(v.bytes.data(), &m, sizeof(T));
+    } else {  // the one-number form (holds_sweep_value)
+      const double x = scalar_form(m).value_or(0.0);
+      std::memcpy(v.bytes.data(), &x, sizeof x);
+    }
   });
   return v;
 }
@@ -542,7 +762,18 @@ KeyValue key_value(const Case& c, int k) {
 void set_key(Case& c, int k, const KeyValue& v) {
   int i = 0;
   for_each_key(c, [&](std::string_view, auto& m) {
-    if (i++ == k) std::memcpy(&m, v.bytes.data(), sizeof m);
+    using T = std::decay_t<decltype(m)>;
+    if (i++ != k) return;
+    if constexpr (kByteMember<T>) {
+      std::memcpy(&m, v.bytes.data(), sizeof m);
+    } else {
+      double x;
+      std::memcpy(&x, v.bytes.data(), sizeof x);
+      if constexpr (std::is_same_v<T, PerSleeve>)
+        m.values = {x};
+      else
+        m = TimeProfile(x);
+    }
   });
 }
 
@@ -552,7 +783,11 @@ std::string assign_number(Case& c, int k, double x) {
   for_each_key(c, [&](std::string_view, auto& m) {
     if (i++ != k) return;
     using T = std::decay_t<decltype(m)>;
-    if constexpr (std::is_same_v<T, double> || std::is_same_v<T, std::optional<double>>) {
+    if constexpr (std::is_same_v<T, PerSleeve>) {
+      m.values = {x};
+    } else if constexpr (std::is_same_v<T, TimeProfile>) {
+      m = TimeProfile(x);
+    } else if constexpr (std::is_same_v<T, double> || std::is_same_v<T, std::optional<double>>) {
       m = x;
     } else if constexpr (std::is_same_v<T, int>) {
       if (x != std::floor(x) || std::fabs(x) > 2e9)
@@ -576,6 +811,8 @@ std::optional<double> key_number(const Case& c, int k) {
       x = static_cast<double>(m);
     else if constexpr (std::is_same_v<T, std::optional<double>>)
       x = m;
+    else if constexpr (!kByteMember<T>)
+      x = scalar_form(m);
   });
   return x;
 }
@@ -588,7 +825,7 @@ bool is_numeric_key(int k) {
     using T = std::decay_t<decltype(m)>;
     if (i++ == k)
       numeric = std::is_same_v<T, double> || std::is_same_v<T, int> ||
-                std::is_same_v<T, std::optional<double>>;
+                std::is_same_v<T, std::optional<double>> || !kByteMember<T>;
   });
   return numeric;
 }
@@ -616,6 +853,17 @@ std::pair<uint64_t, uint64_t> case_fingerprint(const Case& c) {
       add_double(m.value_or(0.0));
     } else if constexpr (std::is_same_v<T, std::array<double, 2>>) {
       add_double(m[0]), add_double(m[1]);
+    } else if constexpr (std::is_same_v<T, PerSleeve>) {  // its canonical form
+      const std::vector<double> v = m.values.empty() ? m.values : m.canonical();
+      add(v.size());
+      for (double x : v) add_double(x);
+    } else if constexpr (std::is_same_v<T, TimeProfile>) {
+      add(static_cast<uint64_t>(m.shape));
+      for (double x : {m.value, m.transition, m.mean, m.amplitude, m.frequency, m.phase})
+        add_double(x);
+      add(m.t.size());
+      for (double x : m.t) add_double(x);
+      for (double x : m.v) add_double(x);
     } else {
       add(static_cast<uint64_t>(m));
     }

@@ -130,12 +130,18 @@ namespace cyclo {
 // Keys by position in for_each_key order, for code that handles many cases quickly.
 int key_index(std::string_view key);  // -1 when unknown
 // One key's value on its own, without a whole case (a sweep holds one per value): the
-// member's bytes. Every case member is a number, an enum, a flag or a pair of numbers.
+// member's bytes (a number, an enum, a flag or a pair of numbers), and for a per-sleeve
+// list or a time profile its one-number form (one value for every sleeve, a constant):
+// a sweep gives those keys numbers; their lists and profiles are set in a case, a set: or
+// --set, or drawn by a tolerance block straight into the case.
 struct KeyValue {
   alignas(double) std::array<unsigned char, 16> bytes{};
 };
 KeyValue key_value(const Case& c, int k);
 void set_key(Case& c, int k, const KeyValue& v);
+// False when key k holds a list of sleeve values or a time profile, which a KeyValue
+// cannot hold.
+bool holds_sweep_value(const Case& c, int k);
 // Sets a numeric key k (double, integer or optional number) to x; "" or what the key
 // expects when it is not numeric or x is not an integer for an integer key.
 std::string assign_number(Case& c, int k, double x);
@@ -165,6 +171,8 @@ class CaseJsonWriter {
     std::string base_text;           // and JSON text
     size_t size;                     // of the member
     bool output, later;
+    PerSleeve base_sleeves;          // the base's value of a per-sleeve key
+    TimeProfile base_profile;        // or of a time profile
   };
   std::vector<Key> keys_;
   std::string base_json_;

@@ -11,6 +11,7 @@
 
 #include "db/json.h"
 #include "engine/simulate.h"
+#include "engine/static.h"
 #include "runner/case_file.h"
 #include "runner/commands.h"
 #include "runner/errors.h"
@@ -93,7 +94,7 @@ int run_simulate(const SimulateArgs& a) {
       std::fflush(stderr);
       drawn = true;
     };
-  const SimulationResult r = simulate(*build_model(c), control);
+  const SimulationResult r = run_analysis(*build_model(c), control);  // dynamic or static
   if (drawn) fmt::print(stderr, "\n");
   if (write_failed) csv_file.close();  // throws, naming the file and why
 

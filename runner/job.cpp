@@ -7,6 +7,7 @@
 
 #include "engine/metrics.h"
 #include "engine/simulate.h"
+#include "engine/static.h"
 #include "runner/build_info.h"
 
 namespace cyclo {
@@ -104,7 +105,7 @@ std::optional<JobResult> execute_job(const std::string& id, const Case& c,
       rc.sink = &sink;
       r.every = series.every;
     }
-    const SimulationResult s = simulate(*model, rc);
+    const SimulationResult s = run_analysis(*model, rc);  // dynamic or static
     if (s.termination == Termination::stopped) return std::nullopt;
     r.end_time = s.end_time;
     r.series_fingerprint = s.series_fingerprint;

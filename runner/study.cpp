@@ -125,6 +125,16 @@ class StudyParser {
     bool ok = b.problems().empty();
     for (const auto& m : b.problems()) p_.add({}, m);  // unknown keys, wrong types
     if (ok)
+      for (const auto& [k, o] : keys)
+        if (!holds_sweep_value(b.value(), k)) {
+          p_.add(o, fmt::format("{}: a sweep value of this key is one number (a constant, or "
+                                "one value for every sleeve); a time profile or a list of "
+                                "sleeve values is set in the case file, under set: or with "
+                                "--set, or drawn by a tolerance block",
+                                case_keys()[static_cast<size_t>(k)]));
+          ok = false;
+        }
+    if (ok)
       for (const auto& prob : validate(b.value()))
         for (const auto& [k, o] : keys)
           if (k == key_index(prob.key)) p_.add(o, fmt::format("{}: {}", prob.key, prob.message)), ok = false;

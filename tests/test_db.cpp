@@ -772,12 +772,18 @@ TEST(SchemaOne, MigratesWithNothingLostAndResumesWithNothingToRun) {
   EXPECT_EQ(scalar(c, "PRAGMA user_version"), 2);
   EXPECT_EQ(text_of(c, "PRAGMA integrity_check"), "ok");
   // The same rows, read through schema 2's keys.
+  // The metrics schema 1 held (a metric added since is NULL for its jobs).
   std::vector<std::string> metrics2;
-  for (const std::string& name : kMetrics)
+  for (const std::string& name : kMetrics) {
+    if (std::none_of(metrics1.begin(), metrics1.end(), [&](const std::string& r) {
+          return r.find("|" + name + "|") != std::string::npos;
+        }))
+      continue;
     for (const auto& r : rows(c, fmt::format("SELECT j.hash, '{0}', m.{1} FROM metrics m JOIN "
                                              "jobs j ON j.id = m.job",
                                              name, sql::quote_identifier(name))))
       metrics2.push_back(r);
+  }
   std::sort(metrics2.begin(), metrics2.end());
   std::sort(metrics1.begin(), metrics1.end());
   EXPECT_EQ(metrics2, metrics1);

@@ -11,6 +11,7 @@
 #include <thread>
 
 #include "engine/model.h"
+#include "engine/recording.h"
 #include "engine/simulate.h"
 #include "engine/step.h"
 #include "engine/tableau.h"
@@ -58,21 +59,25 @@ struct Rows : SeriesSink {
 TEST(Channels, NamesInRowOrder) {
   const auto model = build_model(short_case(0.001));
   const std::vector<std::string> names = channel_names(*model);
-  ASSERT_EQ(names.size(), 18u + 16 + 8 + 6 * 2 * (16 + 8));
+  ASSERT_EQ(names.size(), 21u + 16 + 8 + 6 * 2 * (16 + 8));
   EXPECT_EQ(names[0], "t");
   EXPECT_EQ(names[5], "torque_in");
   EXPECT_EQ(names[17], "force_int_max");
-  EXPECT_EQ(names[18], "force_ext_01");
-  EXPECT_EQ(names[33], "force_ext_16");
-  EXPECT_EQ(names[34], "force_int_1");
-  EXPECT_EQ(names[41], "force_int_8");
+  EXPECT_EQ(names[18], "te");
+  EXPECT_EQ(names[19], "cam_force_w1");
+  EXPECT_EQ(names[20], "cam_force_w2");
+  const size_t f0 = kSummaryChannels, p0 = f0 + 16 + 8;  // first force and pair channels
+  EXPECT_EQ(names[f0], "force_ext_01");
+  EXPECT_EQ(names[f0 + 15], "force_ext_16");
+  EXPECT_EQ(names[f0 + 16], "force_int_1");
+  EXPECT_EQ(names[f0 + 23], "force_int_8");
   const std::vector<std::string> first = {"fn_w1_01", "penetration_w1_01", "stiffness_w1_01",
                                           "vn_w1_01", "elastic_w1_01",     "dissipated_w1_01",
                                           "fn_w1_02"};
-  for (size_t i = 0; i < first.size(); ++i) EXPECT_EQ(names[42 + i], first[i]);
-  EXPECT_EQ(names[42 + 6 * 16], "fn_w2_01");
-  EXPECT_EQ(names[42 + 6 * 32], "fn_w1_i1");
-  EXPECT_EQ(names[42 + 6 * 40], "fn_w2_i1");
+  for (size_t i = 0; i < first.size(); ++i) EXPECT_EQ(names[p0 + i], first[i]);
+  EXPECT_EQ(names[p0 + 6 * 16], "fn_w2_01");
+  EXPECT_EQ(names[p0 + 6 * 32], "fn_w1_i1");
+  EXPECT_EQ(names[p0 + 6 * 40], "fn_w2_i1");
   EXPECT_EQ(names.back(), "dissipated_w2_i8");
   EXPECT_EQ(std::set<std::string>(names.begin(), names.end()).size(), names.size());
 }
@@ -104,7 +109,19 @@ TEST(Metrics, NamesInOrder) {
                                                   "radius_bounded_share",
                                                   "constraint_violation_max",
                                                   "steps",
-                                                  "rejected_steps"};
+                                                  "rejected_steps",
+                                                  "te_mean",
+                                                  "te_p2p",
+                                                  "te_rms",
+                                                  "sleeves_in_contact_mean",
+                                                  "sleeves_in_contact_min",
+                                                  "sleeves_in_contact_max",
+                                                  "load_share_max",
+                                                  "cam_force_mean",
+                                                  "cam_force_max",
+                                                  "torsional_stiffness",
+                                                  "lost_motion",
+                                                  "lost_motion_rigid"};
   const auto names = metric_names();
   EXPECT_EQ(std::vector<std::string_view>(names.begin(), names.end()), expected);
 }
@@ -185,7 +202,7 @@ TEST(Recording, SinkGetsTheFirstEveryNthAndLastRow) {
   for (const auto& row : sink.rows) {
     double pen_max = 0.0;
     for (int p = 0; p < 48; ++p) {
-      const double* v = &row[42 + 6 * p];
+      const double* v = &row[kSummaryChannels + 16 + 8 + 6 * p];
       if (p < 32) pen_max = std::max(pen_max, v[1]);
       if (v[1] != 0.0) continue;
       EXPECT_EQ(v[2], 0.0);  // stiffness

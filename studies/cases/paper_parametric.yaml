@@ -8,6 +8,12 @@ gearbox:
   sleeve_radius: 0.006     # q [m]
   backlash: {equidistant: 0.0, offset: 0.0}   # dq, dRp [m]
   output: {pins: 8, pin_circle_radius: 0.038, sleeve_radius: 0.006, hole_clearance: 0.0}
+  errors:                  # manufacturing errors (MODEL.md §11); all 0: the nominal gearbox
+    sleeve_radius: 0.0     # dr [m] per external sleeve: one value for all, or a list of 16
+    sleeve_radial: 0.0     # dR [m] per sleeve: its centre moved outward
+    sleeve_tangential: 0.0 # dT [m] per sleeve: its centre moved along its circle (+ ccw)
+    eccentricity: 0.0      # de [m] of both cams (the wheels and holes are cut for e)
+    phase: 0.0             # [rad] of wheel 2's cam, which sits at pi + phase
 profile:
   discretization: parametric   # parametric | arc_length | adaptive
   points: 4000                 # N
@@ -41,8 +47,12 @@ stiffness:
   r_max: 1.0                # bound on |R| and R* [m]
   k_min: null               # null = no bound
   k_max: null
-drive: {speed_rpm: 500, ramp_time: 0.2, ramp: cubic}   # ramp: cubic | linear
+drive: {speed_rpm: 500, ramp_time: 0.2, ramp: cubic}   # ramp: cubic | linear; speed: rpm
 load:  {torque: 22}                                    # [N m]
+# speed_rpm and torque: a number or a profile of time (README, case files): {ramp: ...},
+# {sine: ...}, {table: ...}, {steps: ...}; a speed profile starts at t = 0 (no ramp_time).
+analysis: dynamic          # dynamic | static (the equilibrium under a constant load.torque)
+static: {input_angle: 0.0} # phi_in [rad], held in the static analysis
 solver:
   integrator: rk2      # rk2 (Heun) | rk2_midpoint | rk4 | dopri5 (adaptive)
   dt: 1.0e-5           # [s] fixed step; dopri5's first step
