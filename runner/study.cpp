@@ -7,6 +7,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fmt/format.h>
+#include <functional>
 #include <limits>
 #include <map>
 
@@ -75,6 +76,50 @@ double unit_random(uint64_t seed, uint64_t var, uint64_t i) {
 // log-space interpolation with cyclo's own exp/log (MODEL.md §9).
 double log_lerp(double a, double b, double u) {
   return dm::exp(dm::log(a) + u * (dm::log(b) - dm::log(a)));
+}
+
+// A tolerance block's deviation of variable v (at sleeve k, 0 for a single value) in its
+// job j, within +-t: uniform, or normal with sigma t/3 cut at 3 sigma (Box-Muller with
+// cyclo's own log and cos, drawing again beyond the cut). Its own stream per (v, k, j).
+double deviation(uint64_t seed, uint64_t v, uint64_t k, uint64_t j, bool normal, double t) {
+  const uint64_t stream = splitmix64(splitmix64(seed ^ splitmix64(v)) ^ splitmix64(~k)) ^ j;
+  auto u = [&](uint64_t n) {  // [0, 1)
+    return static_cast<double>(splitmix64(splitmix64(stream) + n) >> 11) * 0x1.0p-53;
+  };
+  if (!normal) return t * (2.0 * u(0) - 1.0);
+  for (uint64_t n = 0;; n += 2) {
+    const double z = std::sqrt(-2.0 * dm::log(1.0 - u(n))) * dm::cos(2.0 * dm::pi * u(n + 1));
+    if (std::abs(z) <= 3.0) return t / 3.0 * z;
+  }
+}
+
+// A key a tolerance block can vary: a number or a per-sleeve list.
+bool is_tolerance_key(int k) {
+  bool ok = false;
+  int i = 0;
+  Case c;
+  for_each_key(c, [&](std::string_view, auto& m) {
+    using T = std::decay_t<decltype(m)>;
+    if (i++ == k) ok = std::is_same_v<T, double> || std::is_same_v<T, PerSleeve>;
+  });
+  return ok;
+}
+
+// Key k of c plus its deviations: one for a number, one per sleeve for a per-sleeve list.
+void add_deviations(Case& c, int k, const std::function<double(int sleeve)>& d) {
+  int i = 0;
+  const int sleeves = c.gearbox.sleeves;
+  for_each_key(c, [&](std::string_view, auto& m) {
+    using T = std::decay_t<decltype(m)>;
+    if (i++ != k) return;
+    if constexpr (std::is_same_v<T, double>) {
+      m += d(0);
+    } else if constexpr (std::is_same_v<T, PerSleeve>) {
+      std::vector<double> v(static_cast<size_t>(sleeves));
+      for (int s = 0; s < sleeves; ++s) v[static_cast<size_t>(s)] = m.at(s) + d(s);
+      m.values = std::move(v);
+    }
+  });
 }
 
 }  // namespace
@@ -284,7 +329,7 @@ class StudyParser {
     const std::optional<std::string> name =
         node.IsMap() && node.size() == 1 ? read_string(node.begin()->first) : std::nullopt;
     if (!name) {
-      p_.add(o, "a sweep block is a map with one of grid, zip, list, centered, random");
+      p_.add(o, "a sweep block is a map with one of grid, zip, list, centered, random, tolerance");
       return;
     }
     const std::string kind = *name;
@@ -329,10 +374,13 @@ class StudyParser {
     } else if (kind == "random") {
       b.kind = SweepBlock::Kind::random;
       random(body, b);
+    } else if (kind == "tolerance") {
+      b.kind = SweepBlock::Kind::tolerance;
+      tolerance(body, b);
     } else {
       p_.add(at(node.begin()->first, s_.path),
-             fmt::format("unknown sweep block {} (expected grid, zip, list, centered or random)",
-                         kind));
+             fmt::format("unknown sweep block {} (expected grid, zip, list, centered, random or "
+                         "tolerance)", kind));
       return;
     }
     s_.blocks.push_back(std::move(b));
@@ -388,6 +436,59 @@ class StudyParser {
             if (x.key == k) x = *a;
           b.entries.push_back(std::move(e));
         }
+    }
+  }
+
+  // tolerance: {samples: N, seed: S, distribution: uniform | normal, vary: {KEY: T}}: a
+  // tolerance Monte Carlo, each KEY its base value plus a deviation within +-T.
+  void tolerance(const YAML::Node& body, SweepBlock& b) {
+    const Origin o = at(body, s_.path);
+    constexpr const char* kForm =
+        "tolerance: expected {samples: N, seed: S, distribution: uniform | normal, vary: {KEY: "
+        "T}}";
+    if (!body.IsMap() || !body["samples"] || !body["vary"] || !body["vary"].IsMap()) {
+      p_.add(o, kForm);
+      return;
+    }
+    for (const auto& item : body) {
+      const std::optional<std::string> k = read_string(item.first);
+      if (!k || (*k != "samples" && *k != "seed" && *k != "distribution" && *k != "vary"))
+        p_.add(at(item.first, s_.path),
+               fmt::format("tolerance: unknown key {} (expected samples, seed, distribution, vary)",
+                           k ? *k : describe(item.first)));
+    }
+    long long seed = 0;
+    if (!read_integer(body["samples"], b.samples) ||
+        (body["seed"] && (!read_integer(body["seed"], seed) || seed < 0))) {
+      p_.add(o, "tolerance: samples and seed are whole numbers (seed >= 0)");
+      return;
+    }
+    b.seed = static_cast<uint64_t>(seed);
+    if (b.samples < 1) p_.add(at(body["samples"], s_.path), "tolerance: samples must be >= 1");
+    bool normal = false;
+    if (const YAML::Node d = body["distribution"]) {
+      const std::optional<std::string> name = read_string(d);
+      if (!name || (*name != "uniform" && *name != "normal"))
+        p_.add(at(d, s_.path), fmt::format("tolerance: distribution is uniform or normal, got {}",
+                                           describe(d)));
+      normal = name && *name == "normal";
+    }
+    for (const auto& item : body["vary"]) {
+      std::string name;
+      const int k = key(item.first, name);
+      if (k < 0) continue;
+      const Origin vo = at(item.second, s_.path);
+      double t = 0;
+      if (!is_tolerance_key(k)) {
+        p_.add(vo, fmt::format("{}: a tolerance applies to a number or a per-sleeve list", name));
+        continue;
+      }
+      if (!read_number(item.second, t) || !(t > 0)) {
+        p_.add(vo, fmt::format("{}: expected a tolerance T > 0 (deviations within +-T), got {}",
+                               name, describe(item.second)));
+        continue;
+      }
+      b.variables.push_back({k, normal, 0.0, t, vo});
     }
   }
 
@@ -471,6 +572,15 @@ void apply_block(const SweepBlock& b, long long j, Case& c) {
         if (assign_number(c, var.key, x) != "") assign_number(c, var.key, std::round(x));
       }
       break;
+    case SweepBlock::Kind::tolerance:
+      for (size_t v = 0; v < b.variables.size(); ++v) {
+        const auto& var = b.variables[v];
+        add_deviations(c, var.key, [&](int sleeve) {
+          return deviation(b.seed, v, static_cast<uint64_t>(sleeve), static_cast<uint64_t>(j),
+                           var.log, var.hi);
+        });
+      }
+      break;
   }
 }
 
@@ -498,6 +608,7 @@ Origin origin_in_block(const SweepBlock& b, long long j, int k) {
       if (auto o = find(b.entries[static_cast<size_t>(j)])) return *o;
       break;
     case SweepBlock::Kind::random:
+    case SweepBlock::Kind::tolerance:
       for (const auto& v : b.variables)
         if (v.key == k) return v.origin;
       break;
@@ -523,6 +634,7 @@ long long SweepBlock::size() const {
     case Kind::centered:
       return static_cast<long long>(entries.size());
     case Kind::random:
+    case Kind::tolerance:
       return samples;
   }
   return 0;

@@ -13,6 +13,9 @@
 //     - list: [{KEY: VALUE, ...}, ...]
 //     - centered: {center: {KEY: X}, steps: {KEY: [step, count]}}
 //     - random: {samples: N, seed: S, vary: {KEY: {uniform: [a, b]} | {loguniform: [a, b]}}}
+//     - tolerance: {samples: N, seed: S, distribution: uniform | normal, vary: {KEY: T}}
+//                                   # KEY = its base value + a deviation within +-T (per sleeve
+//                                   # for a per-sleeve key; normal: sigma T/3, cut at 3 sigma)
 //   timeseries: {every: 100, channels: [torque_out, ...]}   # optional
 //   db: results.db                  # optional, relative to the current directory
 //
@@ -42,12 +45,13 @@ struct Assignment {
 };
 
 struct SweepBlock {
-  enum class Kind { grid, zip, list, centered, random } kind;
+  enum class Kind { grid, zip, list, centered, random, tolerance } kind;
   // grid / zip: one axis per key, each a list of values.
   std::vector<std::vector<Assignment>> axes;
   // list: one entry per job; centered: the center (entries[0]) then one entry per step.
   std::vector<std::vector<Assignment>> entries;
-  // random (Latin hypercube): per variable its key, distribution and bounds.
+  // random (Latin hypercube): per variable its key, distribution and bounds; tolerance:
+  // its key and tolerance T (hi), normal or uniform (log).
   struct Variable {
     int key;
     bool log;

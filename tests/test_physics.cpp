@@ -11,7 +11,10 @@
 #include <complex>
 #include <vector>
 
+#include "engine/model.h"
 #include "engine/simulate.h"
+#include "engine/step.h"
+#include "tests/quasi_static.h"
 
 namespace cyclo {
 namespace {
@@ -37,108 +40,10 @@ Case exact_case() {
   return c;
 }
 
-// Paper Table 1 and MODEL.md §1, §4, §5.
-constexpr double kLoad = 22.0;  // [N m]
-constexpr double kLobes = 15.0, kSleeves = 16.0;
-constexpr double kEccentricity = 0.0028, kShortWidth = 0.7, kSleeveRadius = 0.006;  // [m], -, [m]
-constexpr double kPitchRadius = kEccentricity * kSleeves / kShortWidth;            // R_p [m]
-constexpr double kPinCircle = 0.038, kPinSleeveRadius = 0.006;                     // [m]
-constexpr double kHoleRadius = kPinSleeveRadius + kEccentricity;                   // r_h [m]
-constexpr double kInputSpeed = 500.0 * 2.0 * M_PI / 60.0;                             // [rad/s]
-const double kEStar = 2.06e11 / (2 * (1 - 0.3 * 0.3));                             // [Pa]
-double hertz(double effective_radius) {
-  return 4.0 / 3.0 * kEStar * std::sqrt(effective_radius);
-}
-// Internal sleeve in its hole, constant curvature: R* = r_s r_h / (r_h - r_s).
-const double kInternalStiffness =
-    hertz(kPinSleeveRadius * kHoleRadius / (kHoleRadius - kPinSleeveRadius));
-// The output's moment of inertia about the axis with its eight internal sleeves on the pins
-// (their spin excluded: torque_out takes the forces at the sleeve centres) [kg m^2].
-constexpr double kOutputInertia = 1.373e-4 + 8 * 0.048 * kPinCircle * kPinCircle;
-
-// ---- the quasi-static load distribution ------------------------------------------------
-// A wheel carrying its share T_w of the load turns by a small angle from its conjugate
-// position; each loaded contact penetrates in proportion to its moment arm about the wheel
-// centre, delta_k = c a_k, and carries the Hertz force K_k delta_k^1.5; c follows from
-// sum K_k (c a_k)^1.5 a_k = T_w. Equal shares of the two wheels; the largest force and
-// penetration over a lobe's worth of input angles. The dynamic peaks lie a little above.
-struct QuasiStatic {
-  double force = 0.0, penetration = 0.0;  // largest over the phases [N], [m]
-};
-
-// Internal sleeves: the contact normals are all along the eccentric direction, so pin j at
-// angle alpha_j from it has arm R_o sin(alpha_j) (loaded where positive).
-QuasiStatic internal_quasi_static(double wheel_torque) {
-  QuasiStatic qs;
-  for (int i = 0; i < 400; ++i) {
-    const double phase = M_PI / 4 * i / 400;
-    double sum = 0.0, largest = 0.0;
-    for (int j = 0; j < 8; ++j) {
-      const double s = std::max(0.0, std::sin(phase + M_PI / 4 * j));
-      sum += std::pow(s, 2.5);
-      largest = std::max(largest, s);
-    }
-    const double c15 = wheel_torque / (kInternalStiffness * kPinCircle * sum);  // (R_o dtheta)^1.5
-    qs.force = std::max(qs.force, kInternalStiffness * c15 * std::pow(largest, 1.5));
-    qs.penetration = std::max(qs.penetration, std::cbrt(c15 * c15) * largest);
-  }
-  return qs;
-}
-
-// External sleeves: a sleeve at its conjugate position sits on the epitrochoid
-// R_p e^{it} + e e^{i z_k t} (MODEL.md §1) in the wheel frame; the contact normal is the
-// curve's, the wheel's radius there is the epitrochoid's minus q, K is Hertz's.
-QuasiStatic external_quasi_static(double wheel_torque) {
-  using C = std::complex<double>;
-  const C i1(0.0, 1.0);
-  auto curve = [&](double t) {
-    return kPitchRadius * std::exp(i1 * t) + kEccentricity * std::exp(i1 * kSleeves * t);
-  };
-  auto d1 = [&](double t) {
-    return i1 * (kPitchRadius * std::exp(i1 * t) + kSleeves * kEccentricity * std::exp(i1 * kSleeves * t));
-  };
-  auto d2 = [&](double t) {
-    return -(kPitchRadius * std::exp(i1 * t) +
-             kSleeves * kSleeves * kEccentricity * std::exp(i1 * kSleeves * t));
-  };
-  QuasiStatic qs;
-  for (int i = 0; i < 12; ++i) {
-    const double phi = 0.1 + 2 * M_PI / kLobes * i / 12;  // cam angle
-    const double theta = -(phi + M_PI) / kLobes;          // conjugate wheel angle
-    const C centre = kEccentricity * std::exp(i1 * phi);
-    std::vector<double> arm, stiffness;
-    for (int k = 0; k < 16; ++k) {
-      const C s = (kPitchRadius * std::exp(i1 * (2 * M_PI * k / kSleeves)) - centre) *
-                  std::exp(-i1 * theta);
-      // The curve parameter of the sleeve centre: nearest of a grid, then Newton on |.|^2.
-      double t = 0.0, best = 1e9;
-      for (int g = 0; g < 4000; ++g) {
-        const double tg = 2 * M_PI * g / 4000;
-        if (std::abs(curve(tg) - s) < best) best = std::abs(curve(tg) - s), t = tg;
-      }
-      for (int n = 0; n < 20; ++n) {
-        const C r = curve(t) - s;
-        t -= (std::conj(r) * d1(t)).real() / (std::norm(d1(t)) + (std::conj(r) * d2(t)).real());
-      }
-      const C tangent = d1(t) / std::abs(d1(t)), normal = -i1 * tangent;  // outward
-      const C a = d1(t), b = d2(t);
-      const double rho = std::pow(std::abs(a), 3) / (a.real() * b.imag() - a.imag() * b.real());
-      arm.push_back((std::conj(s) * normal).imag());
-      stiffness.push_back(hertz(1.0 / (1.0 / (rho - kSleeveRadius) + 1.0 / kSleeveRadius)));
-    }
-    // A positive lag (the load holds the wheel back, +z) presses where the arm is positive.
-    double sum = 0.0;
-    for (int k = 0; k < 16; ++k)
-      if (arm[k] > 0) sum += stiffness[k] * std::pow(arm[k], 2.5);
-    const double c15 = wheel_torque / sum;
-    for (int k = 0; k < 16; ++k)
-      if (arm[k] > 0) {
-        qs.force = std::max(qs.force, stiffness[k] * c15 * std::pow(arm[k], 1.5));
-        qs.penetration = std::max(qs.penetration, std::cbrt(c15 * c15) * arm[k]);
-      }
-  }
-  return qs;
-}
+// The constants of the paper's gearbox and the quasi-static Hertz load distribution (a
+// wheel carrying half the load; the largest forces over a lobe's worth of phases; the
+// dynamic peaks lie a little above).
+using namespace quasi;
 
 // The share of a lobe's parameter range (the profile parameter of a sleeve at its conjugate
 // position, t = sleeve angle - wheel angle, sweeps it at the constant rate omega_in/z_s)
@@ -395,6 +300,69 @@ TEST(Physics, ParametricCase) {
   // circle3 on 4000 points follows the exact curvature.
   EXPECT_NEAR(checks.m("stiffness_max"), hertz(1.0 / (1.0 / kSleeveRadius - 1.0 / 0.00656)),
               0.01 * checks.m("stiffness_max"));
+}
+
+}  // namespace
+}  // namespace cyclo
+
+namespace cyclo {
+namespace {
+
+// The cam force (MODEL.md §11) from the multipliers of eq. 2: with the wheel's contact
+// resultant it is the wheel's mass times its centre's acceleration at every evaluation, and
+// at constant speed its mean in the cam frame differs from minus the contact resultant's by
+// the centripetal force m e omega^2 = 4.60 N, pointing to the axis.
+TEST(Physics, CamForceBalancesTheWheelsMomentum) {
+  Case c;
+  c.drive.ramp_time = 0.0;  // at 500 rpm from t = 0: the speed is constant throughout
+  c.solver.t_end = 0.2;
+  c.metrics.window = {0.05, 0.2};
+  const auto model = build_model(c);
+  const Model& m = *model;
+  State s(m);
+  Workspace ws(m);  // the test's own: evaluating does not touch the run's search hints
+  Evaluation e(m);
+  Eigen::VectorXd dydt(s.y.size());
+  const int nq = m.mechanism.coordinates();
+  double worst = 0.0, weight = 0.0;
+  std::array<Eigen::Vector2d, kWheels> cam_sum, contact_sum;
+  cam_sum.fill(Eigen::Vector2d::Zero()), contact_sum.fill(Eigen::Vector2d::Zero());
+  long steps = 0;
+  while (step(m, s) == StepOutcome::accepted) {
+    ++steps;
+    evaluate(m, s.history, s.t, s.y, ws, e, dydt);
+    for (int w = 0; w < kWheels; ++w) {
+      const int b = Model::kWheel0 + w;
+      const double angle = s.y[3 * Model::kInput + 2] + m.cam_angle[w];
+      const double co = std::cos(angle), si = std::sin(angle);
+      const double ax = dydt[nq + 3 * b], ay = dydt[nq + 3 * b + 1];
+      const Eigen::Vector2d ma = m.mechanism.masses()[3 * b] * Eigen::Vector2d(co * ax + si * ay, co * ay - si * ax);
+      worst = std::max(worst, (e.cam_force[w] + e.contact_force[w] - ma).norm() / e.cam_force[w].norm());
+    }
+    if (s.t < c.metrics.window[0]) continue;
+    // The window's means of the stage averages, as the metrics take them.
+    for (size_t i = 0; i < s.stages().size(); ++i)
+      for (int w = 0; w < kWheels; ++w) {
+        cam_sum[w] += s.h * s.weights()[i] * s.stages()[i]->cam_force[w];
+        contact_sum[w] += s.h * s.weights()[i] * s.stages()[i]->contact_force[w];
+      }
+    weight += s.h;
+  }
+  ASSERT_EQ(steps, 20000);
+  EXPECT_LT(worst, 1e-9);
+  const double centripetal = kWheelMass * kEccentricity * kInputSpeed * kInputSpeed;
+  EXPECT_NEAR(centripetal, 4.60, 0.005);
+  double mean_cam = 0.0;
+  for (int w = 0; w < kWheels; ++w) {
+    const Eigen::Vector2d sum = (cam_sum[w] + contact_sum[w]) / weight;
+    EXPECT_NEAR(sum.x(), -centripetal, 0.05) << "wheel " << w + 1;
+    EXPECT_NEAR(sum.y(), 0.0, 0.05) << "wheel " << w + 1;
+    mean_cam += 0.5 * (cam_sum[w] / weight).norm();
+  }
+  // The metric is that mean, from the same trajectory.
+  const SimulationResult r = simulate(m);
+  EXPECT_NEAR(r.metric("cam_force_mean").value(), mean_cam, 1e-9 * mean_cam);
+  EXPECT_GT(r.metric("cam_force_max").value(), mean_cam);
 }
 
 }  // namespace
