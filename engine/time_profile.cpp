@@ -13,10 +13,11 @@ ProfileValue segment(double t0, double v0, double t1, double v1, double t) {
   return {v0 * s + 0.5 * slope * s * s, v0 + slope * s, slope};
 }
 
-// Piecewise linear through (t[i], v[i]), constant outside (a ramp is two points).
+// Piecewise linear through (t[i], v[i]), constant outside (a ramp is two points). At a
+// point the rate is the next segment's: a run that starts at t[0] = 0 gets its slope.
 ProfileValue piecewise_linear(const std::vector<double>& t, const std::vector<double>& v,
                               double x) {
-  if (x <= t[0]) return {v[0] * x, v[0], 0.0};
+  if (x < t[0]) return {v[0] * x, v[0], 0.0};
   double integral = v[0] * t[0];
   const size_t n = t.size();
   for (size_t i = 0; i + 1 < n; ++i) {

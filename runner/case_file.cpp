@@ -45,47 +45,49 @@ constexpr const char* kProfileForms =
     "amplitude: V, frequency: HZ, phase: RAD}}, {table: [[S, V], ...]}, {steps: {values: "
     "[V, ...], times: [S, ...], transition: S}}";
 
-// A map's fields by name: each read once; "" or what was expected.
+// The form of each profile shape, as messages say what was expected.
+std::string profile_form(std::string_view shape) {
+  if (shape == "ramp") return "a ramp {start: S, end: S, from: V, to: V}";
+  if (shape == "sine") return "a sine {mean: V, amplitude: V, frequency: HZ, phase: RAD (or none)}";
+  if (shape == "steps") return "steps {values: [V, ...], times: [S, ...], transition: S}";
+  return "a table [[S, V], ...] of points (t, value)";
+}
+
+// A profile's fields by name: each read once; the first problem, as what was expected.
 class Fields {
  public:
-  Fields(const YAML::Node& map, std::string_view form) : map_(map), form_(form) {}
-  bool number(const char* name, double& out, bool required = true) {
+  Fields(const YAML::Node& map, std::string_view shape) : map_(map), form_(profile_form(shape)) {}
+  void number(const char* name, double& out, bool required = true) {
     used_.push_back(name);
     const YAML::Node n = map_[name];
     if (!n) {
-      if (required) fail(fmt::format("{}: {} is missing", form_, name));
-      return !required;
+      if (required) fail(fmt::format("{} is missing", name));
+    } else if (!read_number(n, out)) {
+      fail(fmt::format("{} must be a number{}", name,
+                       out_of_range_number(n) ? " that a double holds" : ""));
     }
-    if (!read_number(n, out)) fail(fmt::format("{}: {} must be {}", form_, name, number_expected(n, "a number")));
-    return problem_.empty();
   }
-  bool numbers(const char* name, std::vector<double>& out) {
+  void numbers(const char* name, std::vector<double>& out) {
     used_.push_back(name);
     const YAML::Node n = map_[name];
-    if (!n || !n.IsSequence() || n.size() == 0) {
-      fail(fmt::format("{}: {} must be a list of numbers", form_, name));
-      return false;
-    }
     out.clear();
-    for (const auto& item : n) {
-      double x = 0;
-      if (!read_number(item, x)) {
-        fail(fmt::format("{}: {} must be a list of numbers ({} is not one)", form_, name, describe(item)));
-        return false;
+    if (n && n.IsSequence())
+      for (const auto& item : n) {
+        double x = 0;
+        if (!read_number(item, x)) break;
+        out.push_back(x);
       }
-      out.push_back(x);
-    }
-    return true;
+    if (!n || !n.IsSequence() || n.size() == 0 || out.size() != n.size())
+      fail(fmt::format("{} must be a list of numbers", name));
   }
-  // "" when every field was known and read.
+  // "" when every field was known and read, else what was expected.
   std::string finish() {
-    if (!problem_.empty()) return problem_;
     for (const auto& item : map_) {
       const std::string k = item.first.IsScalar() ? item.first.Scalar() : describe(item.first);
       if (std::find(used_.begin(), used_.end(), k) == used_.end())
-        return fmt::format("{}: unknown field {} (expected {})", form_, k, fmt::join(used_, ", "));
+        fail(fmt::format("unknown field {}", k));
     }
-    return "";
+    return problem_.empty() ? "" : fmt::format("{} ({})", form_, problem_);
   }
 
  private:
@@ -109,23 +111,24 @@ std::string convert_profile(const YAML::Node& v, TimeProfile& out) {
   if (out_of_range_number(v)) return number_expected(v, "a number");
   const std::optional<std::string> name =
       v.IsMap() && v.size() == 1 ? read_string(v.begin()->first) : std::nullopt;
-  if (!name) return kProfileForms;
+  if (!name || (*name != "ramp" && *name != "sine" && *name != "table" && *name != "steps"))
+    return kProfileForms;
   const YAML::Node body = v.begin()->second;
   TimeProfile p;
   if (*name == "table") {
     p.shape = Shape::table;
-    if (!body.IsSequence() || body.size() == 0) return "table: a list of points [t, value]";
+    if (!body.IsSequence() || body.size() == 0) return profile_form("table");
     for (const auto& point : body) {
       double t = 0, y = 0;
       if (!point.IsSequence() || point.size() != 2 || !read_number(point[0], t) ||
           !read_number(point[1], y))
-        return fmt::format("table: a list of points [t, value] ({} is not one)", describe(point));
+        return fmt::format("{} ({} is not a point)", profile_form("table"), describe(point));
       p.t.push_back(t), p.v.push_back(y);
     }
     out = std::move(p);
     return "";
   }
-  if (!body.IsMap()) return fmt::format("{}: a map of its fields", *name);
+  if (!body.IsMap()) return profile_form(*name);
   Fields f(body, *name);
   if (*name == "ramp") {
     p.shape = Shape::ramp;
@@ -136,11 +139,9 @@ std::string convert_profile(const YAML::Node& v, TimeProfile& out) {
     p.shape = Shape::sine;
     f.number("mean", p.mean), f.number("amplitude", p.amplitude),
         f.number("frequency", p.frequency), f.number("phase", p.phase, false);
-  } else if (*name == "steps") {
+  } else {
     p.shape = Shape::steps;
     f.numbers("values", p.v), f.numbers("times", p.t), f.number("transition", p.transition);
-  } else {
-    return kProfileForms;
   }
   std::string problem = f.finish();
   if (problem.empty()) out = std::move(p);

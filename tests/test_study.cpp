@@ -521,6 +521,107 @@ TEST_F(StudyFile, SweepNumbersBeyondADoubleAreRefusedWithTheirPlace) {
 // default) and across the schema change: the ids of the schema-1 fixture and of the nightly
 // study, as cyclo 0.1.0 named them, are what this cyclo computes. A job using a value whose
 // meaning changed since is listed here with the reason, and must get a new id.
+// ---- manufacturing errors: per-sleeve keys and the tolerance block ------------------------
+
+TEST_F(StudyFile, ToleranceBlockDrawsEachSleeveWithinItsTolerance) {
+  const std::string block =
+      "  - tolerance:\n      samples: 200\n      seed: 11\n      distribution: {}\n"
+      "      vary: {{gearbox.errors.sleeve_radius: 5.0e-6, gearbox.errors.eccentricity: 2.0e-6}}\n";
+  const std::string extra = "set: {gearbox.output.hole_clearance: 1.0e-5}\n";
+  for (const char* dist : {"uniform", "normal"}) {
+    SCOPED_TRACE(dist);
+    const Study s = load_study(write(fmt::format(fmt::runtime(block), dist), extra));
+    const auto j = jobs(s);
+    ASSERT_EQ(j.size(), 200u);
+    EXPECT_EQ(s.swept_names(), (std::vector<std::string>{"gearbox.errors.sleeve_radius",
+                                                         "gearbox.errors.eccentricity"}));
+    // 3200 independent sleeve draws: every one within +-T; for a normal draw sigma = T/3
+    // (cut at 3 sigma, which leaves sigma 1.3% lower), for a uniform one T/sqrt(3). The
+    // sample's sigma is off by sqrt(1/(2n)) = 1.25% (1 sigma) of it: 6% is a 4.8-sigma bound,
+    // a false alarm once in 10^6 seeds (and the seed is fixed).
+    double sum = 0.0, square = 0.0;
+    int n = 0;
+    for (const Job& job : j) {
+      const auto& v = job.value.gearbox.errors.sleeve_radius.values;
+      ASSERT_EQ(v.size(), 16u);
+      for (double x : v) {
+        EXPECT_LE(std::abs(x), 5e-6);
+        sum += x, square += x * x, ++n;
+      }
+      EXPECT_LE(std::abs(job.value.gearbox.errors.eccentricity), 2e-6);
+    }
+    const double sigma = std::sqrt(square / n - (sum / n) * (sum / n));
+    const double expected = std::string(dist) == "normal" ? 5e-6 / 3 * 0.9865 : 5e-6 / std::sqrt(3.0);
+    EXPECT_NEAR(sigma, expected, 0.06 * expected);
+    EXPECT_NEAR(sum / n, 0.0, 5 * expected / std::sqrt(n));
+    // The same study draws the same values (job_at rebuilds a job from its block and index).
+    JobSequence seq(s);
+    EXPECT_EQ(case_json(seq.job_at(j[7].block, j[7].local)), case_json(j[7].value));
+  }
+  // Another seed, other values; a per-sleeve key in a sweep list takes numbers only.
+  const Study a = load_study(write(fmt::format(fmt::runtime(block), "uniform"), extra));
+  const std::string other = "  - tolerance: {samples: 3, seed: 12, vary: {gearbox.errors.sleeve_radius: 5.0e-6}}\n";
+  EXPECT_NE(case_json(jobs(load_study(write(other)))[0].value), case_json(jobs(a)[0].value));
+}
+
+TEST_F(StudyFile, PerSleeveKeysAndProfilesAreSweptAsNumbers) {
+  // One value for every sleeve is a number: generators apply to it.
+  const Study s = load_study(write("  - grid: {gearbox.errors.sleeve_radius: {linspace: [-2.0e-6, 2.0e-6, 3]}, "
+                                   "load.torque: [-22, 22]}\n",
+                                   "set: {gearbox.backlash.equidistant: 5.0e-6}\n"));
+  const auto j = jobs(s);
+  ASSERT_EQ(j.size(), 6u);
+  EXPECT_EQ(j[0].value.gearbox.errors.sleeve_radius.at(9), -2e-6);
+  EXPECT_EQ(j[0].value.load.torque.value, -22.0);
+  // A list of sleeve values or a profile is set, not swept.
+  const std::string e = error("  - list: [{gearbox.errors.sleeve_radial: [0, 1.0e-6]}]\n");
+  EXPECT_NE(e.find("study.yaml:4:43: gearbox.errors.sleeve_radial: a sweep value of this key is "
+                   "one number"),
+            std::string::npos)
+      << e;
+  EXPECT_NE(error("  - list: [{load.torque: {sine: {mean: 1, amplitude: 1, frequency: 5}}}]\n")
+                .find("load.torque: a sweep value of this key is one number"),
+            std::string::npos);
+  // A tolerance needs a key that holds a number or sleeve values, and a positive T.
+  EXPECT_NE(error("  - tolerance: {samples: 3, vary: {profile.points: 5}}\n")
+                .find("profile.points: a tolerance applies to a number or a per-sleeve list"),
+            std::string::npos);
+  EXPECT_NE(error("  - tolerance: {samples: 3, vary: {gearbox.errors.phase: -1}}\n")
+                .find("expected a tolerance T > 0"),
+            std::string::npos);
+  EXPECT_NE(error("  - tolerance: {samples: 3, distribution: gauss, vary: {gearbox.errors.phase: 1.0e-4}}\n")
+                .find("tolerance: distribution is uniform or normal"),
+            std::string::npos);
+}
+
+TEST(JobIdentity, PerSleeveFormsOfTheSameValuesAreOneJob) {
+  auto with = [](const char* yaml) { return job_hash(parse_case(yaml, "case.yaml")); };
+  const std::string one = with("gearbox: {backlash: {equidistant: 5.0e-6}, errors: {sleeve_radius: 1.0e-6}}");
+  EXPECT_EQ(with("gearbox: {backlash: {equidistant: 5.0e-6}, errors: {sleeve_radius: [1.0e-6, 1.0e-6, "
+                 "1.0e-6, 1.0e-6, 1.0e-6, 1.0e-6, 1.0e-6, 1.0e-6, 1.0e-6, 1.0e-6, 1.0e-6, 1.0e-6, 1.0e-6, "
+                 "1.0e-6, 1.0e-6, 1.0e-6]}}"),
+            one);
+  EXPECT_NE(with("gearbox: {backlash: {equidistant: 5.0e-6}, errors: {sleeve_radius: 2.0e-6}}"), one);
+  // Zeros in any form are the default, and leave the identity as cyclo 0.1.0 wrote it.
+  const std::string nominal = job_hash(Case{});
+  EXPECT_EQ(with("gearbox: {errors: {sleeve_radius: 0, sleeve_radial: [0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, "
+                 "0, 0, 0, 0, 0], sleeve_tangential: -0.0, eccentricity: 0, phase: 0}}"),
+            nominal);
+  EXPECT_EQ(with("analysis: dynamic\nstatic: {input_angle: 0}"), nominal);
+  EXPECT_NE(with("analysis: static"), nominal);
+  // A list must have one value per sleeve: the key and the length are named.
+  try {
+    parse_case("gearbox: {errors: {sleeve_radial: [0, 1.0e-6, 0]}}", "case.yaml");
+    FAIL() << "accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("case.yaml:1:35: gearbox.errors.sleeve_radial: expected one "
+                                         "value for every sleeve or a list of gearbox.sleeves = 16 "
+                                         "values (got 3 values)"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
 TEST(JobIdentity, IdsOfCycloZeroOneStay) {
   const fs::path src(CYCLO_SOURCE_DIR);
   auto ids_of = [](const Study& s) {
