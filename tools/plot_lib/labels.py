@@ -25,6 +25,9 @@ CHANNELS = {
     "penetration_int_max": ("Penetration", "internal sleeves, largest", "m"),
     "force_ext_max": ("Force", "external sleeves, largest", "N"),
     "force_int_max": ("Force", "internal sleeves, largest", "N"),
+    "te": ("Transmission error", "> 0: the output lags", "arcsec"),
+    "cam_force_w1": ("Cam force", "wheel 1", "N"),
+    "cam_force_w2": ("Cam force", "wheel 2", "N"),
 }
 
 # per-pair channel field -> (quantity, unit)
@@ -70,6 +73,14 @@ PARAMETERS = {
     "gearbox.eccentricity": ("Eccentricity e", "e", "m"),
     "gearbox.backlash.equidistant": ("Equidistant modification dq", "dq", "m"),
     "gearbox.backlash.offset": ("Offset modification dRp", "dRp", "m"),
+    "gearbox.output.hole_clearance": ("Hole clearance", "c", "m"),
+    "gearbox.errors.sleeve_radius": ("Sleeve radius error", "dr", "m"),
+    "gearbox.errors.sleeve_radial": ("Sleeve radial position error", "dR", "m"),
+    "gearbox.errors.sleeve_tangential": ("Sleeve tangential position error", "dT", "m"),
+    "gearbox.errors.eccentricity": ("Cam eccentricity error", "de", "m"),
+    "gearbox.errors.phase": ("Phase error of wheel 2's cam", "dpsi", "rad"),
+    "analysis": ("Analysis", "", ""),
+    "static.input_angle": ("Input angle held", "phi_in", "rad"),
 }
 
 # metric -> (label, unit): from the database's metric_definitions (the engine's metric

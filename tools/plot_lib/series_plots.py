@@ -229,8 +229,9 @@ def _run_spectrum(args, run):
     t0, t1 = _steady_window(args, run, d["t"])
     sel = (d["t"] >= t0) & (d["t"] <= t1)
     f, amp = amplitude_spectrum(d["t"][sel], d[channel][sel])
+    speed = run.case_value("drive.speed_rpm", 0)  # a number, or a profile (a map)
     f_in = (np.mean(d["omega_in"][sel]) / (2 * np.pi) if have_speed
-            else run.case_value("drive.speed_rpm", 0) / 60)
+            else (speed if isinstance(speed, (int, float)) else 0) / 60)
     return run, f, amp, f_in, (t0, t1)
 
 
