@@ -1,6 +1,6 @@
 # The nightly reproducibility reference: short runs that together touch every
 # discretization, curvature method, contact law, stiffness model, contact search and
-# integrator.
+# integrator, the static analysis and the assembly with manufacturing errors.
 # Its metrics and series hashes are kept in golden.csv (cyclo repro --golden).
 study: nightly
 description: Nightly reference set — each discretization, curvature, contact law and integrator
@@ -26,3 +26,7 @@ sweep:
       - {solver.integrator: dopri5, solver.rtol: 1.0e-5, solver.atol: 1.0e-8, solver.dt_max: 2.0e-5}
       - {solver.dt: 2.0e-5, solver.t_end: 0.05}
       - {contact.search: exact}
+      - {analysis: static, gearbox.backlash.equidistant: 1.0e-5, static.input_angle: 0.3}
+      - {contact.search: exact, gearbox.backlash.equidistant: 5.0e-6, gearbox.output.hole_clearance: 4.0e-6,
+         gearbox.errors.sleeve_radius: -1.0e-6, gearbox.errors.sleeve_tangential: 8.0e-6,
+         gearbox.errors.eccentricity: 2.0e-6, gearbox.errors.phase: 1.0e-3}
