@@ -357,7 +357,7 @@ std::string format(const char* fmt, double a, double b = 0.0) {
 }
 
 // The evaluation at pose p: contacts, the sleeves' and the cams' forces, the torques.
-void record(const Frame& f, const Pose& p, double load, Evaluation& e) {
+void record(const Frame& f, const Pose& p, Evaluation& e) {
   const Model& m = f.m;
   e = Evaluation(m);
   double torque_in = 0.0;
@@ -379,7 +379,6 @@ void record(const Frame& f, const Pose& p, double load, Evaluation& e) {
   e.torque_in = torque_in;
   e.torque_out = -moment_out;
   e.housing_moment = housing;
-  (void)load;
 }
 
 }  // namespace
@@ -469,9 +468,10 @@ Equilibrium static_equilibrium(const Model& m, double input_angle, double load, 
   }
   const double tol = static_tolerance(load);
   std::array<WheelContacts, kWheels> at;
-  bool wheels_converged = true;
+  bool wheels_converged = true;  // at the last output angle tried
   // Each wheel's balance at output angle phi, from its last angle.
   auto balance_wheels = [&](double phi) {
+    wheels_converged = true;
     for (int w = 0; w < kWheels; ++w) {
       auto wheel = [&](double theta) {
         at[w] = wheel_contacts(f, w, theta, phi, true, nullptr);
@@ -502,7 +502,7 @@ Equilibrium static_equilibrium(const Model& m, double input_angle, double load, 
   if (!eq.converged)
     eq.problem = format("the static equilibrium did not converge: moment residual %.3g N m "
                         "(tolerance %.3g N m)", eq.residual, tol);
-  if (out) record(f, pose, load, *out);
+  if (out) record(f, pose, *out);
   return eq;
 }
 
