@@ -25,7 +25,11 @@ namespace {
 // (meaning_tags), so that only the jobs using it get new ids.
 constexpr int kIdentityFormat = 1;
 
-size_t edit_distance(std::string_view a, std::string_view b) {
+// The edit distance of a and b, or `limit` when it is at least that. It is at least their
+// difference in length, so a long unknown name (a fuzzed input of kilobytes) is compared with
+// no name rather than in time of its length times every name.
+size_t edit_distance(std::string_view a, std::string_view b, size_t limit) {
+  if (std::max(a.size(), b.size()) - std::min(a.size(), b.size()) >= limit) return limit;
   std::vector<size_t> row(b.size() + 1);
   for (size_t j = 0; j <= b.size(); ++j) row[j] = j;
   for (size_t i = 1; i <= a.size(); ++i) {
@@ -347,13 +351,13 @@ std::string nearest_name(std::string_view name, std::span<const std::string> nam
   std::string best;
   size_t best_d = std::max<size_t>(1, name.size() / 3) + 1;  // a slip, not another word
   for (const auto& n : names) {
-    const size_t d = edit_distance(name, n);
+    const size_t d = edit_distance(name, n, best_d);
     if (d < best_d && n != name) best_d = d, best = n;
   }
   return best;
 }
 
-std::vector<std::string> case_keys() {
+const std::vector<std::string>& case_keys() {
   static const std::vector<std::string> keys = [] {
     std::vector<std::string> k;
     Case c;
@@ -379,7 +383,7 @@ std::string suggest_key(std::string_view key) {
   size_t best_d = std::max<size_t>(3, key.size() / 4) + 1;
   auto consider = [&](std::string_view candidate) {
     if (candidate == key) return;
-    size_t d = edit_distance(key, candidate);
+    size_t d = edit_distance(key, candidate, best_d);
     if (d < best_d) best_d = d, best = candidate;
   };
   for (const auto& k : case_keys()) {
@@ -559,46 +563,55 @@ Case load_case(const std::string& path, std::span<const std::string> sets) {
 
 namespace {
 
-// A key of the canonical JSON: its dotted name split into the objects it nests in.
-std::vector<std::string> key_parts(std::string_view key) {
-  std::vector<std::string> parts;
-  for (size_t start = 0;;) {
-    const size_t dot = key.find('.', start);
-    parts.emplace_back(key.substr(start, dot - start));
-    if (dot == std::string_view::npos) return parts;
-    start = dot + 1;
-  }
+// The keys of the canonical JSON: each dotted name split into the objects it nests in, in
+// for_each_key order (made once: the parts' addresses stay).
+const std::vector<std::vector<std::string>>& key_parts() {
+  static const std::vector<std::vector<std::string>> table = [] {
+    std::vector<std::vector<std::string>> out;
+    for (const std::string& key : case_keys()) {
+      std::vector<std::string>& parts = out.emplace_back();
+      for (size_t start = 0;;) {
+        const size_t dot = key.find('.', start);
+        parts.push_back(key.substr(start, dot - start));
+        if (dot == std::string::npos) break;
+        start = dot + 1;
+      }
+    }
+    return out;
+  }();
+  return table;
 }
 
 // Nested JSON of (parts, value text) entries in for_each_key order: keys come grouped by
 // section, so nesting is a matter of opening and closing objects where the prefix changes.
 class NestedJson {
  public:
+  // Writes into `out`, whose capacity a caller may keep from one case to the next.
+  explicit NestedJson(std::string& out) : out_(out) { out_ = "{"; }
+  // parts: of key_parts(), which outlive this.
   void add(const std::vector<std::string>& parts, std::string_view value) {
     size_t common = 0;
-    while (common < open_.size() && common + 1 < parts.size() && open_[common] == parts[common])
+    while (common < open_.size() && common + 1 < parts.size() && *open_[common] == parts[common])
       ++common;
     while (open_.size() > common) out_ += '}', open_.pop_back();
     for (size_t i = common; i + 1 < parts.size(); ++i) {
       if (!first_) out_ += ',';
       out_ += '"', out_ += parts[i], out_ += "\":{";
-      open_.push_back(parts[i]);
+      open_.push_back(&parts[i]);
       first_ = true;
     }
     if (!first_) out_ += ',';
     out_ += '"', out_ += parts.back(), out_ += "\":", out_ += value;
     first_ = false;
   }
-  std::string& finish() {
+  void finish() {
     while (!open_.empty()) out_ += '}', open_.pop_back();
     out_ += '}';
-    return out_;
   }
-  void clear() { out_ = "{", open_.clear(), first_ = true; }
 
  private:
-  std::string out_ = "{";
-  std::vector<std::string> open_;
+  std::string& out_;
+  std::vector<const std::string*> open_;
   bool first_ = true;
 };
 
@@ -635,61 +648,118 @@ std::string meaning_tags(const Case&) { return ""; }
 }  // namespace
 
 std::string case_json(const Case& c, bool identity) {
-  NestedJson out;
+  std::string text;
+  NestedJson out(text);
+  size_t k = 0;
   for_each_key(c, [&](std::string_view key, const auto& member) {
+    const auto& parts = key_parts()[k++];
     if (identity && left_out(key, member)) return;
-    out.add(key_parts(key), value_json(member));
+    out.add(parts, value_json(member));
   });
-  return out.finish();
+  out.finish();
+  return text;
 }
 
 std::string job_hash(const Case& c) { return job_hash(c, case_json(c, true)); }
 
 std::string job_hash(const Case& c, std::string_view identity_json) {
-  return sha256_hex(fmt::format("cyclo-case-v{}\n{}{}", kIdentityFormat, identity_json, meaning_tags(c)));
+  Sha256 h;
+  h.update(fmt::format("cyclo-case-v{}\n", kIdentityFormat));
+  h.update(identity_json);
+  h.update(meaning_tags(c));
+  return h.hex();
 }
 
-CaseJsonWriter::CaseJsonWriter(const Case& base) {
+namespace {
+// Whether a case's member holds the base's value (per-sleeve lists and time profiles by
+// their canonical form, the others by their bytes).
+template <class Entry, class T>
+bool same_as_base(const Entry& entry, const T& member) {
+  if constexpr (kByteMember<T>)
+    return std::memcmp(entry.base.bytes.data(), &member, entry.size) == 0;
+  else if constexpr (std::is_same_v<T, PerSleeve>)
+    return member == entry.base_sleeves;
+  else
+    return member == entry.base_profile;
+}
+}  // namespace
+
+CaseJsonWriter::CaseJsonWriter(const Case& base, const std::vector<int>& swept) {
+  NestedJson id(base_json_);
+  int k = 0;
   for_each_key(base, [&](std::string_view key, const auto& member) {
     using T = std::decay_t<decltype(member)>;
-    Key entry{key_parts(key), {}, value_json(member), sizeof member, is_output_key(key),
-              is_later_key(key), {}, {}};
-    if constexpr (kByteMember<T>) std::memcpy(entry.base.bytes.data(), &member, sizeof member);
+    Key entry{&key_parts()[static_cast<size_t>(k)], key_value(base, k), value_json(member),
+              sizeof member, is_output_key(key), is_later_key(key), false, 0, 0, {}, {}};
     if constexpr (std::is_same_v<T, PerSleeve>) entry.base_sleeves = member;
     if constexpr (std::is_same_v<T, TimeProfile>) entry.base_profile = member;
+    ++k;
+    if (!left_out(key, member)) {
+      id.add(*entry.parts, entry.base_text);
+      entry.in_base = true;
+      entry.end = base_json_.size();
+      entry.begin = entry.end - entry.base_text.size();
+    }
     keys_.push_back(std::move(entry));
   });
-  base_json_ = case_json(base, true);
+  id.finish();
+  shared_ = swept.empty() ? 0 : base_json_.size();
+  for (int key : swept) {
+    const Key& entry = keys_[static_cast<size_t>(key)];
+    shared_ = std::min(shared_, entry.in_base ? entry.begin : 0);
+  }
+  prefix_.update(fmt::format("cyclo-case-v{}\n", kIdentityFormat));
+  prefix_.update(std::string_view(base_json_).substr(0, shared_));
 }
 
-void CaseJsonWriter::write(const Case& c, std::string& identity, std::string& diff) {
-  NestedJson id, changed;
-  size_t k = 0;
+void CaseJsonWriter::write(const Case& c, std::string& identity, std::string& diff) const {
+  NestedJson changed(diff);
+  // The identity is the base's text with the values that differ written in, unless the
+  // case has another set of keys than the base (a later key at its default in one of them).
+  identity.clear();
+  size_t copied = 0, k = 0;
+  bool same_keys = true;
   for_each_key(c, [&](std::string_view key, const auto& member) {
-    using T = std::decay_t<decltype(member)>;
     const Key& entry = keys_[k++];
-    if (entry.output) return;
-    bool same;
-    if constexpr (kByteMember<T>)
-      same = std::memcmp(entry.base.bytes.data(), &member, entry.size) == 0;
-    else if constexpr (std::is_same_v<T, PerSleeve>)
-      same = member == entry.base_sleeves;
-    else
-      same = member == entry.base_profile;
-    if (entry.later && left_out(key, member)) {
-      if (!same) changed.add(entry.parts, value_json(member));
+    if (entry.output || !same_keys) return;
+    if (same_as_base(entry, member)) return;
+    const std::string text = value_json(member);
+    changed.add(*entry.parts, text);
+    if (!entry.in_base || left_out(key, member)) {
+      same_keys = false;
       return;
     }
-    if (same) {
-      id.add(entry.parts, entry.base_text);
-    } else {
-      const std::string text = value_json(member);
-      id.add(entry.parts, text);
-      changed.add(entry.parts, text);
-    }
+    identity.append(base_json_, copied, entry.begin - copied);
+    identity += text;
+    copied = entry.end;
   });
-  identity = std::move(id.finish());
-  diff = std::move(changed.finish());
+  if (same_keys) {
+    identity.append(base_json_, copied, std::string::npos);
+    changed.finish();
+    return;
+  }
+  // Another set of keys: written out in full.
+  NestedJson id(identity), full(diff);
+  k = 0;
+  for_each_key(c, [&](std::string_view key, const auto& member) {
+    const Key& entry = keys_[k++];
+    if (entry.output) return;
+    const bool same = same_as_base(entry, member);
+    const std::string text = same ? entry.base_text : value_json(member);
+    if (!same) full.add(*entry.parts, text);
+    if (!left_out(key, member)) id.add(*entry.parts, text);
+  });
+  id.finish();
+  full.finish();
+}
+
+std::string CaseJsonWriter::job_hash(const Case& c, const std::string& identity) const {
+  // A case that differs before the first swept key (a key the study was not told of).
+  if (identity.compare(0, shared_, base_json_, 0, shared_) != 0) return cyclo::job_hash(c, identity);
+  Sha256 h = prefix_;
+  h.update(std::string_view(identity).substr(shared_));
+  h.update(meaning_tags(c));
+  return h.hex();
 }
 
 Case parse_case_diff(const std::string& base_json, const std::string& diff_json,
@@ -698,6 +768,15 @@ Case parse_case_diff(const std::string& base_json, const std::string& diff_json,
   if (!base_json.empty()) b.apply_text(base_json, label + " (its base case)");
   b.apply_text(diff_json, label);
   return b.check();
+}
+
+std::string key_json(const Case& c, int k) {
+  std::string out;
+  int i = 0;
+  for_each_key(c, [&](std::string_view, const auto& member) {
+    if (i++ == k) out = value_json(member);
+  });
+  return out;
 }
 
 std::string key_json(const Case& c, std::string_view key) {

@@ -757,9 +757,14 @@ void read_timeseries(const YAML::Node& t, Study& s, Problems& p) {
 }  // namespace
 
 Study load_study(const std::string& path, std::span<const std::string> sets, long long max_jobs) {
+  return parse_study(read_file(path, "a study file (YAML)"), path, sets, max_jobs);
+}
+
+Study parse_study(std::string yaml_text, const std::string& path, std::span<const std::string> sets,
+                  long long max_jobs) {
   Study s;
   s.path = path;
-  s.yaml_text = read_file(path, "a study file (YAML)");
+  s.yaml_text = std::move(yaml_text);
   s.sets.assign(sets.begin(), sets.end());
   YAML::Node root;
   try {
@@ -904,7 +909,7 @@ Case JobSequence::job_at(int block, long long local) const {
 
 std::vector<std::pair<std::string, std::string>> job_parameters(const Study& s, const Case& c) {
   std::vector<std::pair<std::string, std::string>> out;
-  for (const auto& name : s.swept_names()) out.emplace_back(name, key_json(c, name));
+  for (int k : s.swept) out.emplace_back(case_keys()[static_cast<size_t>(k)], key_json(c, k));
   return out;
 }
 
