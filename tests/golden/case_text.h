@@ -6,6 +6,7 @@
 #pragma once
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <charconv>
 #include <map>
@@ -13,6 +14,7 @@
 #include <stdexcept>
 #include <string>
 #include <type_traits>
+#include <vector>
 
 #include "engine/case.h"
 
@@ -28,6 +30,12 @@ inline std::string case_text(const Case& c) {
       out += v ? fmt::format("{} {}\n", key, *v) : fmt::format("{} null\n", key);
     else if constexpr (std::is_same_v<T, std::array<double, 2>>)
       out += fmt::format("{} {} {}\n", key, v[0], v[1]);
+    else if constexpr (std::is_same_v<T, PerSleeve>)
+      out += fmt::format("{} {} {}\n", key, v.values.size(), fmt::join(v.values, " "));
+    else if constexpr (std::is_same_v<T, TimeProfile>)
+      out += fmt::format("{} {} {} {} {} {} {} {} {} {} {}\n", key, static_cast<int>(v.shape),
+                         v.value, v.transition, v.mean, v.amplitude, v.frequency, v.phase,
+                         v.t.size(), fmt::join(v.t, " "), fmt::join(v.v, " "));
     else
       out += fmt::format("{} {}\n", key, v);
   });
@@ -40,6 +48,17 @@ inline Case case_from_text(const std::map<std::string, std::string, std::less<>>
     const auto r = std::from_chars(text.data(), text.data() + text.size(), x);
     if (r.ec != std::errc() || r.ptr != text.data() + text.size())
       throw std::runtime_error(fmt::format("expected a number, got '{}'", text));
+  };
+  // The numbers of a list, separated by spaces (an empty list leaves two together).
+  auto numbers = [&](std::string_view text) {
+    std::vector<double> out;
+    for (size_t start = 0; start < text.size();) {
+      size_t end = text.find(' ', start);
+      if (end == std::string_view::npos) end = text.size();
+      if (end > start) number(text.substr(start, end - start), out.emplace_back());
+      start = end + 1;
+    }
+    return out;
   };
   Case c;
   for_each_key(c, [&](std::string_view key, auto& v) {
@@ -66,6 +85,22 @@ inline Case case_from_text(const std::map<std::string, std::string, std::less<>>
       const size_t space = text.find(' ');
       number(text.substr(0, space), v[0]);
       number(space == std::string_view::npos ? "" : text.substr(space + 1), v[1]);
+    } else if constexpr (std::is_same_v<T, PerSleeve>) {
+      std::vector<double> x = numbers(text);
+      if (x.empty() || x[0] != static_cast<double>(x.size() - 1))
+        throw std::runtime_error(fmt::format("{}: expected a count and its values", key));
+      v.values.assign(x.begin() + 1, x.end());
+    } else if constexpr (std::is_same_v<T, TimeProfile>) {
+      const std::vector<double> x = numbers(text);
+      if (x.size() < 8 || x.size() != 8 + 2 * static_cast<size_t>(x[7]) ||
+          x[0] < 0 || x[0] >= static_cast<double>(shape_names().size()))
+        throw std::runtime_error(fmt::format("{}: expected a time profile", key));
+      v.shape = static_cast<TimeProfile::Shape>(static_cast<int>(x[0]));
+      v.value = x[1], v.transition = x[2], v.mean = x[3], v.amplitude = x[4];
+      v.frequency = x[5], v.phase = x[6];
+      const size_t n = static_cast<size_t>(x[7]);
+      v.t.assign(x.begin() + 8, x.begin() + 8 + n);
+      v.v.assign(x.begin() + 8 + n, x.end());
     } else {
       number(text, v);
     }

@@ -3,7 +3,7 @@
 // its own. The rows hold floats in shortest round-trip form, so the same text means the same
 // bits: exit 0 when every row is the same, 1 naming the first job and quantity that differ.
 // The engine alone needs neither YAML nor SQLite, so this program cross-builds (the aarch64
-// preset) and runs under qemu-aarch64; the rows come from the engine's own simulate() and
+// preset) and runs under qemu-aarch64; the rows come from the engine's own run_analysis() and
 // metric_names(), so the check follows any change of either.
 #include <fmt/format.h>
 
@@ -18,6 +18,7 @@
 
 #include "engine/metrics.h"
 #include "engine/simulate.h"
+#include "engine/static.h"
 #include "tests/golden/case_text.h"
 
 namespace {
@@ -90,7 +91,7 @@ void run(const Job& job, Rows& out) {
     out[{job.id, quantity}] = std::move(value);
   };
   try {
-    const SimulationResult r = simulate(*build_model(job.value));
+    const SimulationResult r = run_analysis(*build_model(job.value));  // dynamic or static
     row("status", r.termination == Termination::completed  ? "done"
                   : r.termination == Termination::diverged ? "diverged"
                                                            : "failed");
