@@ -54,26 +54,28 @@ TEST(CaseFile, ParametricFileDiffersInItsThreeKeys) {
   EXPECT_EQ(case_json(c), case_json(expect));
 }
 
-TEST(CaseFile, EveryKeyIsWrittenInThePaperFile) {
-  // The case files document every key: a key added to case.h must be added there too.
-  const YAML::Node root = YAML::LoadFile(kPaper);
-  for (const auto& key : case_keys()) {
-    YAML::Node n;
-    n.reset(root);
-    size_t start = 0;
-    bool found = true;
-    for (;;) {
-      size_t dot = key.find('.', start);
-      std::string part = key.substr(start, dot - start);
-      if (!n.IsMap() || !n[part]) {
-        found = false;
-        break;
+TEST(CaseFile, EveryKeyIsWrittenInBothCaseFiles) {
+  // The case files document every key: a key added to case.h must be added to both.
+  for (const std::string& file : {kPaper, kParametric}) {
+    const YAML::Node root = YAML::LoadFile(file);
+    for (const auto& key : case_keys()) {
+      YAML::Node n;
+      n.reset(root);
+      size_t start = 0;
+      bool found = true;
+      for (;;) {
+        size_t dot = key.find('.', start);
+        std::string part = key.substr(start, dot - start);
+        if (!n.IsMap() || !n[part]) {
+          found = false;
+          break;
+        }
+        n.reset(n[part]);  // (operator= would assign into the tree)
+        if (dot == std::string::npos) break;
+        start = dot + 1;
       }
-      n.reset(n[part]);  // (operator= would assign into the tree)
-      if (dot == std::string::npos) break;
-      start = dot + 1;
+      EXPECT_TRUE(found) << file << ": " << key;
     }
-    EXPECT_TRUE(found) << key;
   }
 }
 
