@@ -594,6 +594,39 @@ TEST_F(StudyFile, PerSleeveKeysAndProfilesAreSweptAsNumbers) {
             std::string::npos);
 }
 
+// The plan's fast identity (CaseJsonWriter: the base's text with the swept values written
+// in) is the case's own canonical JSON and id, also where the base holds a list of sleeve
+// values and a profile, a swept sleeve value returns to the default (0, which leaves the
+// identity) and a tolerance block draws a list per job.
+TEST_F(StudyFile, TheStudysIdentityWriterIsEachJobsOwnIdWithSleevesAndProfiles) {
+  const std::string extra =
+      "set: {gearbox.backlash.equidistant: 5.0e-6, gearbox.output.hole_clearance: 1.0e-5,\n"
+      "      gearbox.errors.sleeve_radial: [0, 1.0e-7, 0, 0, 2.0e-7, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, -1.0e-7],\n"
+      "      load.torque: {sine: {mean: 22, amplitude: 5, frequency: 30}}}\n";
+  const std::string sweep =
+      "  - grid: {gearbox.errors.sleeve_radius: [0.0, 1.0e-6], contact.damping: [100, 300]}\n"
+      "  - list: [{gearbox.errors.sleeve_radial: 0.0}, {gearbox.errors.sleeve_radial: 1.0e-7}]\n"
+      "  - tolerance: {samples: 3, seed: 4, vary: {gearbox.errors.sleeve_tangential: 2.0e-6}}\n";
+  const Study s = load_study(write(sweep, extra));
+  const auto j = jobs(s);
+  ASSERT_EQ(j.size(), 9u);
+  const CaseJsonWriter writer(s.base, s.swept);
+  std::set<std::string> ids;
+  for (const Job& job : j) {
+    std::string identity, diff;
+    writer.write(job.value, identity, diff);
+    EXPECT_EQ(identity, case_json(job.value, true)) << job.index;
+    EXPECT_EQ(writer.job_hash(job.value, identity), job_hash(job.value)) << job.index;
+    ids.insert(job_hash(job.value));
+  }
+  EXPECT_EQ(ids.size(), j.size());  // every job differs from the others in some value
+  // The base itself: its own text, nothing differs.
+  std::string identity, diff;
+  writer.write(s.base, identity, diff);
+  EXPECT_EQ(identity, case_json(s.base, true));
+  EXPECT_EQ(diff, "{}");
+}
+
 TEST(JobIdentity, PerSleeveFormsOfTheSameValuesAreOneJob) {
   auto with = [](const char* yaml) { return job_hash(parse_case(yaml, "case.yaml")); };
   const std::string one = with("gearbox: {backlash: {equidistant: 5.0e-6}, errors: {sleeve_radius: 1.0e-6}}");
