@@ -6,11 +6,12 @@
 #include <cstdio>
 #include <limits>
 #include <optional>
+#include <vector>
 
 #include "engine/detmath.h"
 #include "engine/metrics.h"
 #include "engine/recording.h"
-#include "engine/sha256.h"
+#include "engine/series_hash.h"
 
 // Only basic IEEE-754 operations, std::sqrt and cyclo::dm below (MODEL.md §9).
 
@@ -544,8 +545,8 @@ SimulationResult static_analysis(const Model& m, const RunControl& control) {
         std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
     return result;
   };
-  Sha256 sha;
-  result.series_fingerprint = sha.hex();
+  SeriesHash fingerprint;  // of the one row, as series_fingerprint_method() says
+  result.series_fingerprint = fingerprint.hex();
   if (!m.assembly_problem.empty()) return finish(m.assembly_problem);
 
   const double phi_in = m.options.static_.input_angle, T = m.options.load.torque.value;
@@ -555,9 +556,15 @@ SimulationResult static_analysis(const Model& m, const RunControl& control) {
 
   // The row of channels at the equilibrium, as a transient's first row.
   Recorder rec(m);
-  rec.start(pose_state(m, phi_in, eq.pose), e);
-  sha.update(rec.row().data(), rec.row().size() * sizeof(double));
-  result.series_fingerprint = sha.hex();
+  const Eigen::VectorXd y = pose_state(m, phi_in, eq.pose);
+  rec.start(y, e);
+  const double t = 0.0;
+  std::vector<double> forces(m.pairs());
+  for (int p = 0; p < m.pairs(); ++p) forces[p] = rec.row()[rec.pair_column(p, kFn)];
+  fingerprint.update(&t, sizeof t);
+  fingerprint.update(y.data(), y.size() * sizeof(double));
+  fingerprint.update(forces.data(), forces.size() * sizeof(double));
+  result.series_fingerprint = fingerprint.hex();
   if (control.sink) control.sink->row(rec.row());
 
   const double te = eq.pose.output + phi_in / m.lobes - m.te_reference;  // [rad]
