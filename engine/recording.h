@@ -11,6 +11,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <array>
 #include <span>
 #include <string>
 #include <vector>
@@ -43,6 +44,9 @@ enum Channel : int {
   kForceExtMax,
   kForceIntMax,
   kPowerDamping,
+  kTe,
+  kCamForce1,
+  kCamForce2,
   kSummaryChannels
 };
 enum PairField : int {
@@ -69,6 +73,8 @@ class Recorder {
 
   std::span<const double> row() const { return row_; }
   int pair_column(int pair, PairField f) const { return pair0_ + kPairFields * pair + f; }
+  // The step's stage average of wheel w's cam force in its cam frame [N] (x, y).
+  const std::array<double, 2>& cam_force(int w) const { return cam_force_[w]; }
 
  private:
   void fill_state(const Eigen::VectorXd& y);
@@ -82,6 +88,7 @@ class Recorder {
   std::vector<double> pair_damping_power_;  // (pairs) the same of the damping term alone
   std::vector<double> pair_damping_;
   std::vector<char> pair_contact_;       // (pairs) in contact at the last row
+  std::array<std::array<double, 2>, 2> cam_force_{};  // (wheels) stage averages [N]
 };
 
 }  // namespace cyclo

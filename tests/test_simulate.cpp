@@ -11,6 +11,7 @@
 #include <thread>
 
 #include "engine/model.h"
+#include "engine/recording.h"
 #include "engine/simulate.h"
 #include "engine/step.h"
 #include "engine/tableau.h"
@@ -58,22 +59,26 @@ struct Rows : SeriesSink {
 TEST(Channels, NamesInRowOrder) {
   const auto model = build_model(short_case(0.001));
   const std::vector<std::string> names = channel_names(*model);
-  ASSERT_EQ(names.size(), 19u + 16 + 8 + 7 * 2 * (16 + 8));
+  ASSERT_EQ(names.size(), 22u + 16 + 8 + 7 * 2 * (16 + 8));
   EXPECT_EQ(names[0], "t");
   EXPECT_EQ(names[5], "torque_in");
   EXPECT_EQ(names[17], "force_int_max");
   EXPECT_EQ(names[18], "power_damping");
-  EXPECT_EQ(names[19], "force_ext_01");
-  EXPECT_EQ(names[34], "force_ext_16");
-  EXPECT_EQ(names[35], "force_int_1");
-  EXPECT_EQ(names[42], "force_int_8");
+  EXPECT_EQ(names[19], "te");
+  EXPECT_EQ(names[20], "cam_force_w1");
+  EXPECT_EQ(names[21], "cam_force_w2");
+  const size_t f0 = kSummaryChannels, p0 = f0 + 16 + 8;  // first force and pair channels
+  EXPECT_EQ(names[f0], "force_ext_01");
+  EXPECT_EQ(names[f0 + 15], "force_ext_16");
+  EXPECT_EQ(names[f0 + 16], "force_int_1");
+  EXPECT_EQ(names[f0 + 23], "force_int_8");
   const std::vector<std::string> first = {"fn_w1_01",      "penetration_w1_01", "stiffness_w1_01",
                                           "vn_w1_01",      "elastic_w1_01",     "dissipated_w1_01",
                                           "damping_w1_01", "fn_w1_02"};
-  for (size_t i = 0; i < first.size(); ++i) EXPECT_EQ(names[43 + i], first[i]);
-  EXPECT_EQ(names[43 + 7 * 16], "fn_w2_01");
-  EXPECT_EQ(names[43 + 7 * 32], "fn_w1_i1");
-  EXPECT_EQ(names[43 + 7 * 40], "fn_w2_i1");
+  for (size_t i = 0; i < first.size(); ++i) EXPECT_EQ(names[p0 + i], first[i]);
+  EXPECT_EQ(names[p0 + 7 * 16], "fn_w2_01");
+  EXPECT_EQ(names[p0 + 7 * 32], "fn_w1_i1");
+  EXPECT_EQ(names[p0 + 7 * 40], "fn_w2_i1");
   EXPECT_EQ(names.back(), "damping_w2_i8");
   EXPECT_EQ(std::set<std::string>(names.begin(), names.end()).size(), names.size());
 }
@@ -106,7 +111,19 @@ TEST(Metrics, NamesInOrder) {
                                                   "radius_bounded_share",
                                                   "constraint_violation_max",
                                                   "steps",
-                                                  "rejected_steps"};
+                                                  "rejected_steps",
+                                                  "te_mean",
+                                                  "te_p2p",
+                                                  "te_rms",
+                                                  "sleeves_in_contact_mean",
+                                                  "sleeves_in_contact_min",
+                                                  "sleeves_in_contact_max",
+                                                  "load_share_max",
+                                                  "cam_force_mean",
+                                                  "cam_force_max",
+                                                  "torsional_stiffness",
+                                                  "lost_motion",
+                                                  "lost_motion_rigid"};
   const auto names = metric_names();
   EXPECT_EQ(std::vector<std::string_view>(names.begin(), names.end()), expected);
 }
@@ -187,7 +204,7 @@ TEST(Recording, SinkGetsTheFirstEveryNthAndLastRow) {
   for (const auto& row : sink.rows) {
     double pen_max = 0.0;
     for (int p = 0; p < 48; ++p) {
-      const double* v = &row[43 + 7 * p];
+      const double* v = &row[kSummaryChannels + 16 + 8 + 7 * p];
       if (p < 32) pen_max = std::max(pen_max, v[1]);
       if (v[1] != 0.0) continue;
       EXPECT_EQ(v[2], 0.0);  // stiffness
