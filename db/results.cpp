@@ -127,6 +127,8 @@ bool is_result(JobStatus s) { return s == JobStatus::done || s == JobStatus::div
 
 std::string study_view_name(const std::string& study) { return "v_" + study; }
 
+std::string boundary_view_name(const std::string& study) { return "b_" + study; }
+
 std::string parameter_column(const std::string& key) {
   std::string column = key;
   std::replace(column.begin(), column.end(), '.', '_');
@@ -415,6 +417,32 @@ long long ResultsDb::unlink_from(long long study, long long count) {
   const long long n = impl_->db.changes();
   t.commit();
   return n;
+}
+
+void ResultsDb::put_boundaries(long long study, const std::string& key, long long max_evaluations,
+                               const std::vector<BoundaryRow>& rows) {
+  sql::Transaction t(impl_->db);
+  impl_->schema.refresh_boundary_view(study, key);
+  impl_->db.prepare("DELETE FROM boundaries WHERE study = ?").bind(1, study).run();
+  auto insert = impl_->db.prepare("INSERT INTO boundaries VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
+  auto unlink = impl_->db.prepare("DELETE FROM study_jobs WHERE study = ? AND idx >= ? AND idx < ?");
+  auto flag = [&](int i, std::optional<bool> b) {
+    if (b)
+      insert.bind(i, *b ? 1 : 0);
+    else
+      insert.bind_null(i);
+  };
+  for (const BoundaryRow& r : rows) {
+    insert.bind(1, study).bind(2, r.point).bind(3, r.first_idx).bind(4, r.low).bind(5, r.high);
+    flag(6, r.criterion_low);
+    flag(7, r.criterion_high);
+    insert.bind(8, r.evaluations);
+    insert.bind(9, r.outcome).bind(10, r.note).run();
+    if (r.finished)
+      unlink.bind(1, study).bind(2, r.first_idx + r.evaluations)
+          .bind(3, r.first_idx + max_evaluations).run();
+  }
+  t.commit();
 }
 
 std::optional<JobState> ResultsDb::job_state(const std::string& id) {

@@ -194,6 +194,18 @@ struct LinkRecord {
   std::vector<std::string> values;  // the study's swept values of the job, JSON texts
 };
 
+// The search state of one design point of a boundary study (runner/boundary.h).
+struct BoundaryRow {
+  long long point = 0;      // the design point's index
+  long long first_idx = 0;  // the study_jobs index of its first evaluation
+  std::optional<double> low, high;  // the bracket
+  std::optional<bool> criterion_low, criterion_high;  // the criterion at its ends
+  int evaluations = 0;
+  std::string outcome;      // searching, found, none_in_range, not_monotone, failed
+  std::string note;
+  bool finished = false;    // its links beyond its evaluations are removed
+};
+
 enum class Access { read_only, write, create };
 
 class ResultsDb {
@@ -226,6 +238,13 @@ class ResultsDb {
   // Removes the study's links at indices >= `count` (it expands to fewer jobs than were
   // linked); returns how many.
   long long unlink_from(long long study, long long count);
+  // Writes the rows of a boundary study (table boundaries, made when missing) in one
+  // transaction and makes its view b_<study>: the design point's swept values but `key`
+  // (from its first evaluation's link), then the rows' columns. A finished point's links
+  // beyond its evaluations, up to `max_evaluations`, are removed (left by an earlier
+  // definition).
+  void put_boundaries(long long study, const std::string& key, long long max_evaluations,
+                      const std::vector<BoundaryRow>& rows);
   // The states of jobs, nullopt for ids not in the database.
   std::optional<JobState> job_state(const std::string& id);
 
@@ -282,6 +301,8 @@ bool migrate_database(const std::string& path, const std::string& backup,
 
 // The view name of a study: v_<name> (quote it in SQL when the name contains '-').
 std::string study_view_name(const std::string& study);
+// The view of a boundary study's design points: b_<name>.
+std::string boundary_view_name(const std::string& study);
 // The view column of a swept key: dots become '_' (profile.fd_step -> profile_fd_step).
 std::string parameter_column(const std::string& key);
 

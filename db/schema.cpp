@@ -504,6 +504,50 @@ void Schema::ensure_swept_columns(size_t n) {
     db_.exec(fmt::format("ALTER TABLE study_jobs ADD COLUMN p{}", k));
 }
 
+// Boundary studies are rare: their table is made by the first one, so that a database
+// without one keeps the schema it had.
+constexpr const char* kBoundariesSql = R"sql(
+CREATE TABLE IF NOT EXISTS boundaries (
+  study INTEGER NOT NULL REFERENCES studies (id) ON DELETE CASCADE,
+  point INTEGER NOT NULL,
+  first_idx INTEGER NOT NULL,
+  low REAL,
+  high REAL,
+  criterion_low INTEGER,
+  criterion_high INTEGER,
+  evaluations INTEGER NOT NULL,
+  outcome TEXT NOT NULL CHECK (outcome IN ('searching', 'found', 'none_in_range',
+                                           'not_monotone', 'failed')),
+  note TEXT NOT NULL,
+  PRIMARY KEY (study, point)
+) WITHOUT ROWID
+)sql";
+
+void Schema::refresh_boundary_view(long long study, const std::string& key) {
+  db_.exec(kBoundariesSql);
+  auto s = db_.prepare("SELECT name, swept_json FROM studies WHERE id = ?");
+  s.bind(1, study);
+  if (!s.step()) throw sql::Error(fmt::format("{}: no study with id {}", db_.path(), study));
+  const std::string name = s.text(0);
+  const std::vector<std::string> swept = json_strings(s.text(1));
+  s.reset();
+  std::string columns = "b.point AS point";
+  for (size_t k = 0; k < swept.size(); ++k)
+    if (swept[k] != key)
+      columns += fmt::format(", sj.p{} AS {}", k, sql::quote_identifier(parameter_column(swept[k])));
+  columns +=
+      ", b.low AS low, b.high AS high, b.criterion_low AS criterion_low, b.criterion_high AS "
+      "criterion_high, b.evaluations AS evaluations, b.outcome AS outcome, b.note AS note";
+  const std::string view = boundary_view_name(name);
+  const std::string sql = fmt::format(
+      "CREATE VIEW {} AS SELECT {}\nFROM boundaries b JOIN study_jobs sj ON sj.study = b.study "
+      "AND sj.idx = b.first_idx\nWHERE b.study = {}",
+      sql::quote_identifier(view), columns, study);
+  if (stored_sql(db_, view) == sql) return;
+  db_.exec("DROP VIEW IF EXISTS " + sql::quote_identifier(view));
+  db_.exec(sql);
+}
+
 void Schema::refresh_all_views() {
   auto q = db_.prepare("SELECT id FROM studies ORDER BY id");
   std::vector<long long> ids;

@@ -77,6 +77,9 @@ class Schema {
   // (Re)creates the view of a study from its swept keys and the writer's metric columns.
   void refresh_view(long long study);
   void refresh_all_views();
+  // Makes the table boundaries when missing and the view b_<study> of a boundary study
+  // searching along `key` (runner/boundary.h).
+  void refresh_boundary_view(long long study, const std::string& key);
 
  private:
   void load_definitions();

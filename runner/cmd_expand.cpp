@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include "runner/commands.h"
+#include "runner/case_file.h"
 #include "runner/study.h"
 
 namespace cyclo {
@@ -16,8 +17,37 @@ struct ExpandArgs {
   long long max_jobs = 1'000'000;
 };
 
+// A boundary study's jobs are decided as it runs: its design points, and the bound.
+int expand_boundary(const Study& s, const ExpandArgs& a) {
+  const BoundarySpec& b = *s.boundary;
+  const std::string key = case_keys()[static_cast<size_t>(b.key)];
+  std::vector<std::string> others;
+  for (const auto& k : s.swept_names())
+    if (k != key) others.push_back(k);
+  std::string table = fmt::format("{:>8}", "point");
+  for (const auto& k : others) table += fmt::format("  {}", k);
+  table += "\n";
+  JobSequence seq(s);
+  Job job;
+  long long n = 0;
+  while (seq.next(job)) {
+    if (n++ >= a.limit) continue;
+    table += fmt::format("{:>8}", job.index);
+    for (const auto& [k, value] : job_parameters(s, job.value))
+      if (k != key) table += fmt::format("  {:>{}}", value, k.size());
+    table += "\n";
+  }
+  fmt::print("study {}: {} design points, each searched along {} in [{}, {}] ({} scale, tol {}): "
+             "at most {} evaluations each, at most {} jobs in all, decided as the run goes\n{}",
+             s.name, n, key, b.low, b.high, b.log ? "log" : "linear", b.tol, b.max_evaluations(),
+             n * b.max_evaluations(), table);
+  if (n > a.limit) fmt::print("... {} more (--limit)\n", n - a.limit);
+  return 0;
+}
+
 int run_expand(const ExpandArgs& a) {
   const Study s = load_study(a.study, a.sets, a.max_jobs);
+  if (s.boundary) return expand_boundary(s, a);
   const auto swept = s.swept_names();
   std::string table = fmt::format("{:>8}  {:<16}", "index", "job");
   for (const auto& k : swept) table += fmt::format("  {}", k);

@@ -120,7 +120,8 @@ int run_run(RunArgs& a) {
                p.series_refused);
   if (p.failed_before) fmt::print(", {} failed before (--retry-failed)", p.failed_before);
   if (o.dry_run) {
-    fmt::print("; would run {} with {} threads into {}\n", p.to_run, o.threads, db_path);
+    fmt::print("; would run {} with {} threads into {}{}\n", p.to_run, o.threads, db_path,
+               s.boundary && p.to_run ? " (and the evaluations that follow from them)" : "");
     return kExitOk;
   }
   if (r.relinked)
@@ -131,14 +132,26 @@ int run_run(RunArgs& a) {
   if (r.unlinked)
     spdlog::warn("study {}: {} links beyond its {} jobs removed (their results are kept)", s.name,
                  r.unlinked, p.jobs);
+  // A boundary study's design points by outcome (b_<study> has them one by one).
+  auto print_boundaries = [&] {
+    if (!s.boundary) return;
+    std::string outcomes;
+    for (const auto& [outcome, n] : r.boundaries)
+      outcomes += fmt::format("{}{} {}", outcomes.empty() ? "" : ", ", n, outcome);
+    fmt::print("boundary along {}, design points: {} (view {})\n",
+               case_keys()[static_cast<size_t>(s.boundary->key)], outcomes,
+               boundary_view_name(s.name));
+  };
   if (p.to_run == 0 && !r.storage_error) {
     fmt::print("; nothing to run ({})\n", db_path);
+    print_boundaries();
     return p.failed_before ? kExitFailedJobs : kExitOk;
   }
   fmt::print("; ran {}: {} done, {} diverged, {} failed", r.done + r.diverged + r.failed, r.done,
              r.diverged, r.failed);
   if (r.elsewhere) fmt::print(", {} left to another cyclo running them", r.elsewhere);
   fmt::print(" -> {}\n", db_path);
+  print_boundaries();
   if (r.kept_results)
     spdlog::warn("{} results of this run were not stored: a result of the same job was stored "
                  "already (by another process), and a stored result is never replaced",

@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "engine/metrics.h"
+#include "runner/boundary.h"
 #include "runner/errors.h"
 #include "runner/executor.h"
 #include "runner/job.h"
@@ -45,8 +46,9 @@ void check_definition(const StudyRecord& stored, const StudyRecord& now, bool re
 // is then planned again from what that process stored.
 class Dispatcher : public TaskSource {
  public:
-  Dispatcher(const Plan& plan, const PlanOptions& options, Store& store, std::atomic<bool>& stop)
-      : plan_(plan), options_(options), store_(store), stop_(stop) {}
+  using CaseOf = std::function<Case(const PlannedJob&)>;
+  Dispatcher(CaseOf case_of, const PlanOptions& options, Store& store, std::atomic<bool>& stop)
+      : case_of_(std::move(case_of)), options_(options), store_(store), stop_(stop) {}
 
   void add(std::vector<PlannedJob>& jobs) {
     {
@@ -92,7 +94,7 @@ class Dispatcher : public TaskSource {
 
  private:
   std::optional<Task> dispatch(PlannedJob& j, bool waited) {
-    const Case c = plan_.job_case(j);
+    const Case c = case_of_(j);
     for (;;) {
       switch (store_.claim(j.id, j.version)) {
         case ClaimOutcome::claimed: {
@@ -123,7 +125,7 @@ class Dispatcher : public TaskSource {
     }
   }
 
-  const Plan& plan_;
+  CaseOf case_of_;
   const PlanOptions& options_;
   Store& store_;
   std::atomic<bool>& stop_;
@@ -134,13 +136,231 @@ class Dispatcher : public TaskSource {
   std::atomic<long long> elsewhere_{0};
 };
 
-// Every job of the study validated before anything runs: bad input is refused whole.
+// Every job of the study validated before anything runs: bad input is refused whole. A
+// boundary study's design points are validated at both ends of its range.
 long long validate_all(const Study& study) {
   JobSequence seq(study);
   Job job;
-  while (seq.next(job)) {
-  }
+  while (seq.next(job))
+    if (const auto& b = study.boundary)
+      for (const double x : {b->low, b->high}) {
+        Case c = job.value;
+        assign_number(c, b->key, x);
+        if (const auto problems = validate(c); !problems.empty())
+          throw InputError(fmt::format("{}{}: {} (at design point {} with {} = {})",
+                                       b->origin.prefix(), problems[0].key, problems[0].message,
+                                       job.index, case_keys()[static_cast<size_t>(b->key)], x));
+      }
   return seq.unique();
+}
+
+// A boundary study (runner/boundary.h) in rounds: each round plans the next evaluations of
+// every unfinished design point, links them, runs those not stored on the executor, waits
+// until they are stored and reads the criterion back from the database for the next round.
+// A dry run replays what is stored and counts what the first missing evaluations would
+// run.
+void run_boundary(const Study& study, ResultsDb& db, const RunOptions& options,
+                  const PlanOptions& po, const StudyRecord& record, std::atomic<bool>& stop,
+                  RunSummary& sum) {
+  const BoundarySpec& spec = *study.boundary;
+  const long long per_point = spec.max_evaluations();
+  const std::string key = case_keys()[static_cast<size_t>(spec.key)];
+  const std::string metric_version = [&] {
+    for (const auto& d : metric_table())
+      if (d.name == spec.metric) return std::to_string(d.version);
+    return std::string();
+  }();
+  struct Point {
+    long long index;  // the design point's index in the study
+    Case value;
+    BoundarySearch search;
+    bool waiting = false;  // its next evaluation is not stored yet (dry run: not run)
+  };
+  std::vector<Point> points;
+  long long all_points = 0;
+  {
+    JobSequence seq(study);
+    Job job;
+    while (seq.next(job)) {
+      ++all_points;
+      if (job.index % po.shards == po.shard)
+        points.push_back({job.index, job.value, BoundarySearch(spec)});
+    }
+  }
+  CaseJsonWriter writer(study.base, study.swept);
+  std::optional<Store> store;
+  long long study_id = -1;
+  if (!options.dry_run) {
+    study_id = db.put_study(record, options.replace);
+    store.emplace(db, current_provenance(options.threads), stop);
+  }
+  Progress progress(0);
+  std::mutex progress_mutex;
+  std::atomic<long long> done{0}, diverged{0}, failed{0};
+  PlanCounts& counts = sum.plan;
+  auto rows = [&] {
+    std::vector<BoundaryRow> out;
+    for (const Point& p : points) {
+      const BoundarySearch& s = p.search;
+      if (s.evaluations() == 0 && !s.finished()) continue;
+      BoundaryRow r{p.index, p.index * per_point, std::nullopt, std::nullopt, s.holds_low(),
+                    s.holds_high(), s.evaluations(), outcome_name(s.outcome()), s.note(),
+                    s.finished()};
+      if (s.evaluations() > 0) r.low = s.low(), r.high = s.high();
+      out.push_back(std::move(r));
+    }
+    return out;
+  };
+
+  std::exception_ptr error;
+  try {
+    for (;;) {
+      // The round's evaluations, in the order of the design points.
+      struct Evaluation {
+        Point* point;
+        std::string id;
+        Case value;
+      };
+      std::vector<Evaluation> round;
+      std::vector<JobLink> links;
+      for (Point& p : points) {
+        if (p.search.finished() || (p.waiting && options.dry_run)) continue;
+        int e = p.search.evaluations();
+        for (const double x : p.search.next()) {
+          Case c = p.value;
+          assign_number(c, spec.key, x);
+          if (const auto problems = validate(c); !problems.empty()) {
+            p.search.fail(fmt::format("{} = {}: {}: {}", key, x, problems[0].key,
+                                      problems[0].message));
+            break;
+          }
+          std::string identity, diff;
+          writer.write(c, identity, diff);
+          JobLink l{p.index * per_point + e++, writer.job_hash(c, identity), diff,
+                    job_parameters(study, c)};
+          round.push_back({&p, l.id, std::move(c)});
+          links.push_back(std::move(l));
+        }
+      }
+      if (round.empty()) break;
+      std::vector<JobState> states;
+      if (options.dry_run)
+        for (const JobLink& l : links) states.push_back(db.job_state(l.id).value_or(JobState{}));
+      else
+        states = store->link(study_id, links, writer.base_identity());
+
+      std::vector<PlannedJob> planned;
+      for (size_t i = 0; i < round.size(); ++i) {
+        const Decision d = decide(states[i], po, recorded_channels(round[i].value));
+        ++counts.jobs;
+        counts.already += d.result && !d.replaces_result;
+        counts.stale += d.stale;
+        counts.stale_metrics += d.stale_metrics;
+        counts.series_missing += d.series_missing;
+        counts.series_refused += d.series_refused;
+        counts.failed_before += d.failed_before;
+        if (d.action == Todo::skip) continue;
+        ++counts.to_run;
+        planned.push_back({links[i].index, round[i].id, 0, static_cast<long long>(i),
+                           states[i].version, d});
+      }
+      if (!options.dry_run && !planned.empty()) {
+        {  // at most: the runs so far and every evaluation the points may still need
+          long long later = 0;
+          for (const Point& p : points)
+            if (!p.search.finished())
+              later += per_point - p.search.evaluations() - static_cast<long long>(p.search.next().size());
+          std::lock_guard lock(progress_mutex);
+          progress.set_total(counts.to_run + later);
+        }
+        Dispatcher dispatcher(
+            [&round](const PlannedJob& j) { return round[static_cast<size_t>(j.local)].value; },
+            po, *store, stop);
+        dispatcher.add(planned);
+        dispatcher.planned_all();
+        OpenMpExecutor executor(options.threads);
+        executor.run(
+            dispatcher,
+            [&](JobResult&& r) {
+              (r.status == JobStatus::done       ? done
+               : r.status == JobStatus::diverged ? diverged
+                                                 : failed)++;
+              if (r.status == JobStatus::failed)
+                spdlog::warn("job {} failed: {}", r.id.substr(0, 16), r.failure_reason);
+              store->push(std::move(r));
+              std::lock_guard lock(progress_mutex);
+              progress.update(done, diverged, failed);
+            },
+            stop, {options.job_timeout});
+        sum.elsewhere += dispatcher.elsewhere();
+        store->flush();
+      }
+      if (stop) break;
+
+      // The stored criterion, in the order of the evaluations: a point takes its results
+      // up to the first that is not stored (another process holds it: the next round
+      // plans it again).
+      // (A dry run reads every job's: the study may not be stored yet.)
+      const Outcomes stored = options.dry_run ? db.outcomes() : store->outcomes(study.name);
+      bool progressed = false;
+      for (Point& p : points) p.waiting = false;
+      for (size_t i = 0; i < round.size(); ++i) {
+        Point& p = *round[i].point;
+        if (p.waiting || p.search.finished()) continue;
+        if (auto it = stored.find(round[i].id); it != stored.end()) {
+          const JobOutcome& o = it->second;
+          auto v = o.metrics.find(spec.metric);
+          auto version = o.versions.find(spec.metric);
+          const bool current = v != o.metrics.end() && version != o.versions.end() &&
+                               std::to_string(version->second) == metric_version;
+          p.search.record(current ? v->second : std::nullopt);
+          progressed = true;
+          continue;
+        }
+        const std::optional<JobState> s =
+            options.dry_run ? db.job_state(round[i].id) : store->state(round[i].id);
+        if (s && s->status == JobStatus::failed) {
+          p.search.fail(fmt::format("evaluation {} at {} = {} failed (job {}); --retry-failed "
+                                    "runs it again",
+                                    links[i].index - p.index * per_point, key,
+                                    key_number(round[i].value, spec.key).value_or(0),
+                                    round[i].id.substr(0, 16)));
+          progressed = true;
+        } else {
+          p.waiting = true;
+        }
+      }
+      if (!options.dry_run) store->put_boundaries(study_id, key, per_point, rows());
+      // Nothing stored by this round: another process is running its jobs.
+      if (!progressed && !options.dry_run)
+        for (int i = 0; i < 10 && !stop; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    if (store && !stop) {
+      store->put_boundaries(study_id, key, per_point, rows());
+      const bool all_finished = std::all_of(points.begin(), points.end(),
+                                            [](const Point& p) { return p.search.finished(); });
+      if (all_finished && po.shards == 1) sum.unlinked = store->unlink_from(study_id, all_points * per_point);
+    }
+  } catch (const StorageError&) {
+    // the store keeps the error and has set stop
+  } catch (...) {
+    error = std::current_exception();
+    stop = true;
+  }
+  progress.finish();
+  for (const Point& p : points) ++sum.boundaries[outcome_name(p.search.outcome())];
+  if (store) {
+    store->finish();
+    const StoreCounts sc = store->counts();
+    sum.kept_results = sc.kept_results;
+    sum.series_not_stored = sc.series_not_stored;
+    sum.lost = sc.lost;
+    sum.relinked = store->relinked();
+    sum.storage_error = store->error();
+  }
+  if (error) std::rethrow_exception(error);
+  sum.done = done, sum.diverged = diverged, sum.failed = failed;
+  sum.interrupted = stop && !sum.storage_error;
 }
 
 }  // namespace
@@ -162,6 +382,10 @@ RunSummary run_study(const Study& study, ResultsDb& db, const RunOptions& option
                      study.case_text, study.definition_sha256(), study.swept_names(),
                      plan.base_json()};
   if (auto stored = db.study(study.name)) check_definition(*stored, record, options.replace);
+  if (study.boundary) {
+    run_boundary(study, db, options, po, record, stop, sum);
+    return sum;
+  }
 
   if (options.dry_run) {
     const Linker lookup = [&](const std::vector<JobLink>& links) {
@@ -177,7 +401,8 @@ RunSummary run_study(const Study& study, ResultsDb& db, const RunOptions& option
 
   const long long study_id = db.put_study(record, options.replace);
   Store store(db, current_provenance(options.threads), stop);
-  Dispatcher dispatcher(plan, po, store, stop);
+  Dispatcher dispatcher([&plan](const PlannedJob& j) { return plan.job_case(j); }, po, store,
+                        stop);
   Progress progress(0);
   std::mutex progress_mutex;
   std::atomic<long long> done{0}, diverged{0}, failed{0};

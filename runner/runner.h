@@ -6,6 +6,7 @@
 #pragma once
 
 #include <atomic>
+#include <map>
 #include <optional>
 #include <string>
 
@@ -34,6 +35,7 @@ struct RunSummary {
   long long relinked = 0;         // links that moved: the same definition expands differently
   long long unlinked = 0;         // links beyond the study's jobs, removed
   long long lost = 0;             // results not stored (storage error)
+  std::map<std::string, long long> boundaries;  // design points by outcome (boundary studies)
   bool interrupted = false;
   std::optional<std::string> storage_error;
 };

@@ -34,7 +34,7 @@ void Store::fail(const std::string& why) {
 }
 
 template <class T>
-T Store::call(std::function<T()> f) {
+T Store::call(std::function<T()> f, bool urgent) {
   auto task = std::make_shared<std::packaged_task<T()>>([this, f] {
     if (error_) throw StorageError(*error_);
     try {
@@ -48,7 +48,7 @@ T Store::call(std::function<T()> f) {
   {
     std::lock_guard lock(mutex_);
     if (closed_ || error_) throw StorageError(error_.value_or("the database writer has stopped"));
-    urgent_.push_back([task] { (*task)(); });
+    (urgent ? urgent_ : queue_).push_back([task] { (*task)(); });
   }
   ready_.notify_one();
   return answer.get();
@@ -70,6 +70,22 @@ std::optional<JobState> Store::state(const std::string& id) {
 
 long long Store::unlink_from(long long study, long long count) {
   return call<long long>([&] { return db_.unlink_from(study, count); });
+}
+
+Outcomes Store::outcomes(const std::string& study) {
+  return call<Outcomes>([&] { return db_.outcomes(study); });
+}
+
+void Store::put_boundaries(long long study, const std::string& key, long long max_evaluations,
+                           const std::vector<BoundaryRow>& rows) {
+  call<bool>([&] {
+    db_.put_boundaries(study, key, max_evaluations, rows);
+    return true;
+  });
+}
+
+void Store::flush() {
+  call<bool>([] { return true; }, false);
 }
 
 void Store::push(JobResult result) {

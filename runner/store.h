@@ -53,6 +53,12 @@ class Store {
   ClaimOutcome claim(const std::string& id, long long planned_version);
   std::optional<JobState> state(const std::string& id);
   long long unlink_from(long long study, long long count);
+  // The study's finished jobs (ResultsDb::outcomes).
+  Outcomes outcomes(const std::string& study);
+  void put_boundaries(long long study, const std::string& key, long long max_evaluations,
+                      const std::vector<BoundaryRow>& rows);
+  // Waits until every result pushed before is stored (or lost to a storage error).
+  void flush();
   // Queues a finished job's result.
   void push(JobResult result);
   // Stores what is queued, releases this process's claims and stops the thread.
@@ -66,8 +72,9 @@ class Store {
 
  private:
   using Op = std::function<void()>;
+  // Runs f on the writer thread and waits for it: before the queued results when `urgent`.
   template <class T>
-  T call(std::function<T()> f);
+  T call(std::function<T()> f, bool urgent = true);
   void loop();
   void fail(const std::string& why);
 

@@ -11,6 +11,7 @@
 #include <map>
 
 #include "engine/detmath.h"
+#include "engine/metrics.h"
 #include "db/json.h"
 #include "engine/sha256.h"
 #include "engine/simulate.h"
@@ -274,7 +275,7 @@ class StudyParser {
     const std::optional<std::string> name =
         node.IsMap() && node.size() == 1 ? read_string(node.begin()->first) : std::nullopt;
     if (!name) {
-      p_.add(o, "a sweep block is a map with one of grid, zip, list, centered, random");
+      p_.add(o, "a sweep block is a map with one of grid, zip, list, centered, random, boundary");
       return;
     }
     const std::string kind = *name;
@@ -319,10 +320,13 @@ class StudyParser {
     } else if (kind == "random") {
       b.kind = SweepBlock::Kind::random;
       random(body, b);
+    } else if (kind == "boundary") {
+      boundary(body, o);
+      return;
     } else {
       p_.add(at(node.begin()->first, s_.path),
-             fmt::format("unknown sweep block {} (expected grid, zip, list, centered or random)",
-                         kind));
+             fmt::format("unknown sweep block {} (expected grid, zip, list, centered, random or "
+                         "boundary)", kind));
       return;
     }
     s_.blocks.push_back(std::move(b));
@@ -379,6 +383,153 @@ class StudyParser {
           b.entries.push_back(std::move(e));
         }
     }
+  }
+
+  // boundary: {key: K, range: [a, b], scale: log | linear, criterion: C, tol: T, members: 1}.
+  void boundary(const YAML::Node& body, const Origin& o) {
+    if (s_.boundary) {
+      p_.add(o, fmt::format("boundary: a study has at most one boundary block (one is at {})",
+                            s_.boundary->origin.place()));
+      return;
+    }
+    const std::string expected =
+        "boundary: expected {key: KEY, range: [a, b], scale: log | linear, criterion: METRIC | "
+        "{metric: M, above: X} | {metric: M, below: X}, tol: T, members: 1}";
+    if (!body.IsMap()) {
+      p_.add(at(body, s_.path), expected);
+      return;
+    }
+    static const std::vector<std::string> kKeys = {"key", "range", "scale", "criterion", "tol",
+                                                   "members"};
+    bool ok = true;
+    for (const auto& item : body) {
+      const std::optional<std::string> k = read_string(item.first);
+      if (k && std::find(kKeys.begin(), kKeys.end(), *k) != kKeys.end()) continue;
+      const std::string hint = k ? nearest_name(*k, kKeys) : "";
+      p_.add(at(item.first, s_.path),
+             fmt::format("boundary: unknown key {} (expected key, range, scale, criterion, tol or "
+                         "members){}", k ? *k : describe(item.first),
+                         hint.empty() ? "" : " — did you mean " + hint + "?"));
+      ok = false;
+    }
+    for (const char* required : {"key", "range", "criterion", "tol"})
+      if (!body[required]) {
+        p_.add(o, fmt::format("boundary: missing key {}: ({})", required, expected));
+        ok = false;
+      }
+    if (!ok) return;
+    BoundarySpec b;
+    b.origin = o;
+    std::string name;
+    b.key = key(body["key"], name);
+    if (b.key < 0) return;
+    Case probe = s_.base;
+    if (!is_numeric_key(b.key) || !assign_number(probe, b.key, 0.5).empty()) {
+      p_.add(at(body["key"], s_.path),
+             fmt::format("boundary.key: {} is not a real number; bisection needs a key that "
+                         "takes every value between the ends of the range", name));
+      ok = false;
+    }
+    if (const YAML::Node scale = body["scale"]) {
+      const std::optional<std::string> v = read_string(scale);
+      if (v != "log" && v != "linear") {
+        p_.add(at(scale, s_.path), fmt::format("boundary.scale: expected log or linear, got {}",
+                                               describe(scale)));
+        ok = false;
+      }
+      b.log = v == "log";
+    }
+    const YAML::Node range = body["range"];
+    const Origin ro = at(range, s_.path);
+    if (!range.IsSequence() || range.size() != 2 || !read_number(range[0], b.low) ||
+        !read_number(range[1], b.high) || !std::isfinite(b.low) || !std::isfinite(b.high)) {
+      p_.add(ro, fmt::format("boundary.range: expected [a, b], two numbers, got {}",
+                             describe(range)));
+      ok = false;
+    } else if (b.low == b.high) {
+      p_.add(ro, fmt::format("boundary.range: its ends are equal ({}); a bracket needs two "
+                             "different values", b.low));
+      ok = false;
+    } else {
+      if (b.low > b.high) std::swap(b.low, b.high);
+      if (b.log && !(b.low > 0)) {
+        p_.add(ro, "boundary.range: scale log needs positive ends");
+        ok = false;
+      } else if (ok && (!number(b.key, name, b.low, ro) || !number(b.key, name, b.high, ro))) {
+        ok = false;  // an end that is not a valid value of the key, said by number()
+      }
+    }
+    const YAML::Node tol = body["tol"];
+    if (!read_number(tol, b.tol) || !(b.tol > 0) || !std::isfinite(b.tol)) {
+      p_.add(at(tol, s_.path), fmt::format("boundary.tol: expected a number > 0 (the bracket's "
+                                           "width at which to stop{}), got {}",
+                                           b.log ? ", relative" : "", describe(tol)));
+      ok = false;
+    }
+    if (!criterion(body["criterion"], b)) ok = false;
+    if (const YAML::Node members = body["members"]) {
+      long long n = 0;
+      if (!read_integer(members, n) || n < 1) {
+        p_.add(at(members, s_.path), fmt::format("boundary.members: expected a whole number >= 1, "
+                                                 "got {}", describe(members)));
+        ok = false;
+      } else if (n > 1) {
+        // The ensembles of a design point need the case key solver.perturbation.
+        p_.add(at(members, s_.path),
+               "boundary.members: ensembles (members > 1) need the case key solver.perturbation, "
+               "which this cyclo does not have yet; use members: 1");
+        ok = false;
+      }
+    }
+    if (ok && b.bisections() > 60) {
+      p_.add(at(tol, s_.path), fmt::format("boundary.tol: {} needs {} bisections of the range, "
+                                           "more than 60", b.tol, b.bisections()));
+      ok = false;
+    }
+    if (ok) s_.boundary = b;
+  }
+
+  // criterion: a 0/1 metric's name, or {metric: M, above: X} / {metric: M, below: X}.
+  bool criterion(const YAML::Node& c, BoundarySpec& b) {
+    const Origin o = at(c, s_.path);
+    std::vector<std::string> metrics;
+    for (const auto& d : metric_table()) metrics.emplace_back(d.name);
+    auto known = [&](const YAML::Node& n, std::string& out) {
+      const std::optional<std::string> name = read_string(n);
+      if (name && std::find(metrics.begin(), metrics.end(), *name) != metrics.end()) {
+        out = *name;
+        return true;
+      }
+      const std::string hint = name ? nearest_name(*name, metrics) : "";
+      p_.add(at(n, s_.path), fmt::format("boundary.criterion: unknown metric {}{}",
+                                         name ? *name : describe(n),
+                                         hint.empty() ? "" : " — did you mean " + hint + "?"));
+      return false;
+    };
+    if (c.IsScalar()) {
+      if (!known(c, b.metric)) return false;
+      if (b.metric != "converged") {
+        p_.add(o, fmt::format("boundary.criterion: {0} is not a 0/1 metric; write {{metric: {0}, "
+                              "above: X}} or {{metric: {0}, below: X}}", b.metric));
+        return false;
+      }
+      return true;
+    }
+    const bool above = c.IsMap() && c["above"], below = c.IsMap() && c["below"];
+    if (!c.IsMap() || !c["metric"] || above == below || c.size() != 2) {
+      p_.add(o, fmt::format("boundary.criterion: expected a 0/1 metric (converged), {{metric: M, "
+                            "above: X}} or {{metric: M, below: X}}, got {}", describe(c)));
+      return false;
+    }
+    if (!known(c["metric"], b.metric)) return false;
+    const YAML::Node x = above ? c["above"] : c["below"];
+    if (!read_number(x, b.threshold) || !std::isfinite(b.threshold)) {
+      p_.add(at(x, s_.path), fmt::format("boundary.criterion: {}: expected a number, got {}",
+                                         above ? "above" : "below", describe(x)));
+      return false;
+    }
+    b.test = above ? BoundarySpec::Test::above : BoundarySpec::Test::below;
+    return true;
   }
 
   void random(const YAML::Node& body, SweepBlock& b) {
@@ -497,6 +648,33 @@ Origin origin_in_block(const SweepBlock& b, long long j, int k) {
 
 const std::set<std::string> kStudyKeys = {"study", "description", "case", "set",
                                           "sweep", "timeseries", "db"};
+
+}  // namespace
+
+double BoundarySpec::range_in_scale() const {
+  return log ? dm::log(high) - dm::log(low) : high - low;
+}
+
+double BoundarySpec::tol_in_scale() const { return log ? dm::log(1.0 + tol) : tol; }
+
+int BoundarySpec::bisections() const {
+  int k = 0;
+  for (double w = range_in_scale(); w > tol_in_scale() && k <= 64; w /= 2) ++k;
+  return k;
+}
+
+namespace {
+
+// The keys a block sweeps.
+std::vector<int> block_keys(const SweepBlock& b) {
+  std::vector<int> keys;
+  for (const auto& axis : b.axes)
+    if (!axis.empty()) keys.push_back(axis[0].key);
+  for (const auto& entry : b.entries)
+    for (const auto& a : entry) keys.push_back(a.key);
+  for (const auto& v : b.variables) keys.push_back(v.key);
+  return keys;
+}
 
 }  // namespace
 
@@ -727,6 +905,17 @@ Study parse_study(std::string yaml_text, const std::string& path, std::span<cons
     for (const auto& block : sweep) parser.block(block);
   if (root["timeseries"]) read_timeseries(root["timeseries"], s, p);
   p.throw_if_any();
+  if (s.boundary) {
+    const std::string name = case_keys()[static_cast<size_t>(s.boundary->key)];
+    for (const SweepBlock& b : s.blocks)
+      if (const auto keys = block_keys(b);
+          std::find(keys.begin(), keys.end(), s.boundary->key) != keys.end())
+        p.add(b.origin, fmt::format("{} is searched by the boundary block at {}; the other "
+                                    "blocks give its design points and cannot sweep it too",
+                                    name, s.boundary->origin.place()));
+    // No other block: one design point, the base case.
+    if (s.blocks.empty()) s.blocks.push_back(SweepBlock{SweepBlock::Kind::list, {}, {{}}, {}, 0, 0, s.boundary->origin});
+  }
 
   // --set may not fight the sweep.
   for (const std::string& name : s.swept_names())
@@ -737,6 +926,10 @@ Study parse_study(std::string yaml_text, const std::string& path, std::span<cons
   if (n > max_jobs)
     p.add(at(sweep, path), fmt::format("the study has {}{} jobs, more than --max-jobs {}",
                                        n == kTooMany ? "over " : "", n, max_jobs));
+  else if (s.boundary && saturating_mul(n, s.boundary->max_evaluations()) > max_jobs)
+    p.add(s.boundary->origin,
+          fmt::format("the study's {} design points need up to {} evaluations each, more than "
+                      "--max-jobs {} jobs", n, s.boundary->max_evaluations(), max_jobs));
   p.throw_if_any();
   return s;
 }

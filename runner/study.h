@@ -13,6 +13,10 @@
 //     - list: [{KEY: VALUE, ...}, ...]
 //     - centered: {center: {KEY: X}, steps: {KEY: [step, count]}}
 //     - random: {samples: N, seed: S, vary: {KEY: {uniform: [a, b]} | {loguniform: [a, b]}}}
+//     - boundary: {key: K, range: [a, b], scale: log|linear, criterion: converged |
+//                  {metric: M, above: X} | {metric: M, below: X}, tol: T, members: 1}
+//                  # at most one: the other blocks are then design points, each searched
+//                  # along K by bisection (runner/boundary.h)
 //   timeseries: {every: 100, channels: [torque_out, ...]}   # optional
 //   db: results.db                  # optional, relative to the current directory
 //
@@ -61,6 +65,27 @@ struct SweepBlock {
   long long size() const;
 };
 
+// A boundary: block: where a criterion changes along one key, found by bisection for every
+// design point (runner/boundary.h). Not a block of jobs: its evaluations are decided as
+// the run goes.
+struct BoundarySpec {
+  int key = -1;                  // a real-valued key
+  double low = 0, high = 0;      // the bracket, low < high (positive for log)
+  bool log = false;              // scale: bisect ln(key) instead of the key
+  std::string metric;            // the criterion's metric
+  enum class Test { is_one, above, below } test = Test::is_one;
+  double threshold = 0;          // for above / below
+  double tol = 0;                // stop width: absolute (linear) or relative (log)
+  int members = 1;
+  Origin origin;
+  // Widths in the search's scale: high - low or ln(high / low), and tol or ln(1 + tol).
+  double range_in_scale() const;
+  double tol_in_scale() const;
+  // Bisections after the two ends: the smallest k with range / 2^k <= tol.
+  int bisections() const;
+  int max_evaluations() const { return 2 + bisections(); }
+};
+
 struct TimeseriesRequest {
   int every = 0;                      // 0: no time series stored
   std::vector<std::string> channels;  // empty: all
@@ -77,7 +102,8 @@ struct Study {
   std::string db_path;            // study's db: (relative to the current directory) or ""
   TimeseriesRequest timeseries;
   Case base;                                            // case file + set + --set
-  std::vector<SweepBlock> blocks;
+  std::vector<SweepBlock> blocks;  // with a boundary: the design points
+  std::optional<BoundarySpec> boundary;
   std::vector<int> swept;  // swept keys, first-appearance order
 
   long long raw_size() const;  // jobs before removing repeats
