@@ -177,6 +177,8 @@ ERRORS = [  # (name, args, a part of the message)
     ("unknown_parameter", SWEEP + ["--x", "profile.points", "--y", "torque_out_p2p"],
      "not a swept parameter"),
     ("unknown_metric", SWEEP + ["--x", "profile.fd_step", "--y", "torque_p2p"], "unknown metric"),
+    ("not_a_boundary_study", ["boundary", *DB_ARGS, "--study", "h_sensitivity", "--x",
+                              "contact.damping"], "not a boundary study"),
     ("unknown_where", SWEEP + ["--x", "profile.fd_step", "--y", "torque_out_p2p", "--where",
                                "contact.damping=250"], "values: 200, 300"),
     ("empty_db", ["sweep", "--db", out("empty.db"), "--study", "s", "--x", "a", "--y", "b"],
@@ -629,6 +631,35 @@ def test_real_database():
     check_png(["spectrum", "--db", db, "--job", first[0][:12]], "real_spectrum.png")
     _check_point_passing(drawn("spectrum", "--db", db, "--job", first[0][:12], "-o",
                                out("real_spectrum_fp.png")), 400)
+
+
+def test_real_boundary_study():
+    """The bars are the brackets of b_<study>, one per design point at its damping."""
+    study = os.path.join(TMP, "edge.yaml")
+    with open(study, "w") as f:
+        f.write(f"study: edge\ncase: {os.path.join(ROOT, 'studies/cases/paper.yaml')}\n"
+                "set: {solver.t_end: 0.01, profile.points: 400, metrics.window: [0, 0.01]}\n"
+                "sweep:\n  - grid: {contact.damping: [200, 300, 600]}\n"
+                "  - boundary: {key: failure.penetration, range: [1.0e-7, 1.0e-4], scale: log,\n"
+                "               criterion: converged, tol: 0.05}\n")
+    db = out("edge.db")
+    r = run_cyclo("run", study, "--db", db, "-j", "2", timeout=600)
+    if r.returncode != 0:
+        raise Skip(f"cyclo run failed ({r.returncode}): {r.stderr.strip()[-200:]}")
+    rows = sqlite3.connect(db).execute(
+        "SELECT contact_damping, low, high FROM b_edge WHERE outcome = 'found' "
+        "ORDER BY contact_damping").fetchall()
+    assert len(rows) == 3, rows
+    check_png(["boundary", "--db", db, "--study", "edge", "--x", "contact.damping"],
+              "real_boundary.png")
+    fig = drawn("boundary", "--db", db, "--study", "edge", "--x", "contact_damping", "-o",
+                out("real_boundary.png"))
+    from matplotlib.collections import LineCollection
+    bars = [c for c in fig.axes[0].collections if isinstance(c, LineCollection)]
+    drawn_rows = sorted((s[0][0], min(s[0][1], s[1][1]), max(s[0][1], s[1][1]))
+                        for c in bars[:1] for s in c.get_segments())
+    assert np.allclose(drawn_rows, rows, rtol=1e-12, atol=0), (drawn_rows, rows)
+    assert fig.axes[0].get_yscale() == "linear"  # the brackets span less than 1.5 decades
 
 
 def _check_point_passing(fig, points):

@@ -61,6 +61,19 @@ transformed into the wheel frame. A right-hand panel enlarges the pit at sleeve 
 |R_exact| (line) against the arc length s, log scaled, blue convex, red concave, and the
 bound R_max as a dashed line (--r-max, else the largest |R| when several points share it
 exactly: the bounded ones; `cyclo profile` reports their number on stderr).""",
+    "boundary": """\
+examples:
+  tools/plot boundary --db results.db --study dt_boundary --x contact.damping -o b.png
+  tools/plot boundary --db results.db --study dt_boundary --x contact.damping --by stiffness.model -o b.png
+
+A boundary study (a sweep with a boundary: block) has one row per design point in its view
+b_<study>: the bracket [low, high] its bisection ended with. Each found bracket is a bar
+from low to high at the design point's --x, the bars of one value of --by joined at their
+middles (geometric when positive), the side where the criterion holds (the same for every
+point of the line) lightly shaded. A bracket whose metric was not monotone is marked x; a
+design point with no boundary in range is its whole range, dotted grey; failed and
+unfinished searches are grey or red crosses, counted in the note. The y axis (the searched
+key) is logarithmic when the brackets span more than 1.5 decades (--logy / --no-logy).""",
     "spectrum": """\
 examples:
   tools/plot spectrum --db results.db --job 3fa2 -o spectrum.png
@@ -158,6 +171,19 @@ def build_parser():
     p.add_argument("--z", required=True, metavar="METRIC", help="metric, the colour")
     p.add_argument("--logz", action="store_true", help="logarithmic colour scale")
     p.set_defaults(func=lambda a: _kind("study_plots").heatmap(a))
+
+    p = _subparser(sub, "boundary", "where a boundary study's criterion changes, against a key")
+    p.add_argument("--db", required=True, metavar="DATABASE", help="a cyclo results database")
+    p.add_argument("--study", required=True, metavar="NAME", help="a boundary study's name")
+    p.add_argument("--x", required=True, metavar="KEY",
+                   help="a key of the design points, e.g. contact.damping")
+    p.add_argument("--by", metavar="KEY", help="another key of the design points: a line each")
+    _limits(p)
+    p.add_argument("--logx", action=argparse.BooleanOptionalAction, default=None,
+                   help="logarithmic x axis (default: when positive values span > 1.5 decades)")
+    p.add_argument("--logy", action=argparse.BooleanOptionalAction, default=None,
+                   help="logarithmic y axis (default: when the brackets span > 1.5 decades)")
+    p.set_defaults(func=lambda a: _kind("boundary_plot").boundary(a))
 
     p = _subparser(sub, "profile", "the discretized wheel profile and the sleeves (Fig. 1)")
     p.add_argument("--csv", required=True, metavar="FILE", help="output of cyclo profile -o FILE")
