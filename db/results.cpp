@@ -425,7 +425,8 @@ void ResultsDb::put_boundaries(long long study, const std::string& key, long lon
   impl_->schema.refresh_boundary_view(study, key);
   impl_->db.prepare("DELETE FROM boundaries WHERE study = ?").bind(1, study).run();
   auto insert = impl_->db.prepare("INSERT INTO boundaries VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
-  auto unlink = impl_->db.prepare("DELETE FROM study_jobs WHERE study = ? AND idx >= ? AND idx < ?");
+  auto unlink =
+      impl_->db.prepare("DELETE FROM study_jobs WHERE study = ? AND idx >= ? AND idx < ?");
   auto flag = [&](int i, std::optional<bool> b) {
     if (b)
       insert.bind(i, *b ? 1 : 0);

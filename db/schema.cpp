@@ -534,7 +534,8 @@ void Schema::refresh_boundary_view(long long study, const std::string& key) {
   std::string columns = "b.point AS point";
   for (size_t k = 0; k < swept.size(); ++k)
     if (swept[k] != key)
-      columns += fmt::format(", sj.p{} AS {}", k, sql::quote_identifier(parameter_column(swept[k])));
+      columns += fmt::format(", sj.p{} AS {}", k,
+                             sql::quote_identifier(parameter_column(swept[k])));
   columns +=
       ", b.low AS low, b.high AS high, b.criterion_low AS criterion_low, b.criterion_high AS "
       "criterion_high, b.evaluations AS evaluations, b.outcome AS outcome, b.note AS note";

@@ -11,11 +11,16 @@ namespace cyclo {
 
 const char* outcome_name(BoundaryOutcome o) {
   switch (o) {
-    case BoundaryOutcome::searching: return "searching";
-    case BoundaryOutcome::found: return "found";
-    case BoundaryOutcome::none_in_range: return "none_in_range";
-    case BoundaryOutcome::not_monotone: return "not_monotone";
-    case BoundaryOutcome::failed: return "failed";
+    case BoundaryOutcome::searching:
+      return "searching";
+    case BoundaryOutcome::found:
+      return "found";
+    case BoundaryOutcome::none_in_range:
+      return "none_in_range";
+    case BoundaryOutcome::not_monotone:
+      return "not_monotone";
+    case BoundaryOutcome::failed:
+      return "failed";
   }
   return "";
 }
@@ -23,9 +28,12 @@ const char* outcome_name(BoundaryOutcome o) {
 bool criterion_holds(const BoundarySpec& spec, std::optional<double> value) {
   if (!value) return false;
   switch (spec.test) {
-    case BoundarySpec::Test::is_one: return *value == 1.0;
-    case BoundarySpec::Test::above: return *value > spec.threshold;
-    case BoundarySpec::Test::below: return *value < spec.threshold;
+    case BoundarySpec::Test::is_one:
+      return *value == 1.0;
+    case BoundarySpec::Test::above:
+      return *value > spec.threshold;
+    case BoundarySpec::Test::below:
+      return *value < spec.threshold;
   }
   return false;
 }
@@ -61,15 +69,16 @@ void BoundarySearch::record(std::optional<double> value) {
   }
   // A monotone metric takes at a midpoint a value between those at its bracket's ends.
   if (spec_.test != BoundarySpec::Test::is_one && value && value_low_ && value_high_ &&
-      (*value < std::min(*value_low_, *value_high_) || *value > std::max(*value_low_, *value_high_)) &&
+      (*value < std::min(*value_low_, *value_high_) ||
+       *value > std::max(*value_low_, *value_high_)) &&
       monotone_) {
     monotone_ = false;
     const std::string key = case_keys()[static_cast<size_t>(spec_.key)];
-    note_ = fmt::format("evaluation {} at {} = {}: {} = {} lies outside [{}, {}], its values at "
-                        "the bracket's ends: {} is not monotone in {} there",
-                        evaluations_ - 1, key, x, spec_.metric, *value,
-                        std::min(*value_low_, *value_high_), std::max(*value_low_, *value_high_),
-                        spec_.metric, key);
+    note_ = fmt::format(
+        "evaluation {} at {} = {}: {} = {} lies outside [{}, {}], its values at "
+        "the bracket's ends: {} is not monotone in {} there",
+        evaluations_ - 1, key, x, spec_.metric, *value, std::min(*value_low_, *value_high_),
+        std::max(*value_low_, *value_high_), spec_.metric, key);
   }
   if (holds == *holds_low_)
     low_ = x, value_low_ = value;

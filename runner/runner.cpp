@@ -269,7 +269,8 @@ void run_boundary(const Study& study, ResultsDb& db, const RunOptions& options,
           long long later = 0;
           for (const Point& p : points)
             if (!p.search.finished())
-              later += per_point - p.search.evaluations() - static_cast<long long>(p.search.next().size());
+              later += per_point - p.search.evaluations() -
+                       static_cast<long long>(p.search.next().size());
           std::lock_guard lock(progress_mutex);
           progress.set_total(counts.to_run + later);
         }
@@ -333,13 +334,15 @@ void run_boundary(const Study& study, ResultsDb& db, const RunOptions& options,
       if (!options.dry_run) store->put_boundaries(study_id, key, per_point, rows());
       // Nothing stored by this round: another process is running its jobs.
       if (!progressed && !options.dry_run)
-        for (int i = 0; i < 10 && !stop; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+        for (int i = 0; i < 10 && !stop; ++i)
+          std::this_thread::sleep_for(std::chrono::milliseconds(100));
     }
     if (store && !stop) {
       store->put_boundaries(study_id, key, per_point, rows());
       const bool all_finished = std::all_of(points.begin(), points.end(),
                                             [](const Point& p) { return p.search.finished(); });
-      if (all_finished && po.shards == 1) sum.unlinked = store->unlink_from(study_id, all_points * per_point);
+      if (all_finished && po.shards == 1)
+        sum.unlinked = store->unlink_from(study_id, all_points * per_point);
     }
   } catch (const StorageError&) {
     // the store keeps the error and has set stop

@@ -914,7 +914,9 @@ Study parse_study(std::string yaml_text, const std::string& path, std::span<cons
                                     "blocks give its design points and cannot sweep it too",
                                     name, s.boundary->origin.place()));
     // No other block: one design point, the base case.
-    if (s.blocks.empty()) s.blocks.push_back(SweepBlock{SweepBlock::Kind::list, {}, {{}}, {}, 0, 0, s.boundary->origin});
+    if (s.blocks.empty())
+      s.blocks.push_back(
+          SweepBlock{SweepBlock::Kind::list, {}, {{}}, {}, 0, 0, s.boundary->origin});
   }
 
   // --set may not fight the sweep.

@@ -115,7 +115,8 @@ class BoundaryStudy : public ::testing::Test {
             ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::remove_all(dir_);
     fs::create_directories(dir_ / "cases");
-    fs::copy_file(fs::path(CYCLO_SOURCE_DIR) / "studies/cases/paper.yaml", dir_ / "cases/paper.yaml");
+    fs::copy_file(fs::path(CYCLO_SOURCE_DIR) / "studies/cases/paper.yaml",
+                  dir_ / "cases/paper.yaml");
   }
   void TearDown() override { fs::remove_all(dir_); }
 
@@ -126,7 +127,8 @@ class BoundaryStudy : public ::testing::Test {
     const fs::path p = dir_ / "pen.yaml";
     std::ofstream(p) << "study: pen\ncase: cases/paper.yaml\n"
                      << fmt::format("set: {{solver.t_end: {0}, metrics.window: [0, {0}]}}\n", t_end)
-                     << "sweep:\n  - grid: {contact.damping: [200, 300]}\n" << block;
+                     << "sweep:\n  - grid: {contact.damping: [200, 300]}\n"
+                     << block;
     return p.string();
   }
   static constexpr const char* kBlock =
@@ -153,9 +155,10 @@ class BoundaryStudy : public ::testing::Test {
   // The peak penetration of one uninterrupted run at this damping (cyclo simulate).
   double peak_penetration(double damping) {
     const std::string out = (dir_ / fmt::format("sim{}", damping)).string();
-    const test::Output o = cyclo(fmt::format(
-        "simulate {} --set solver.t_end=0.02 --set metrics.window=[0,0.02] --set "
-        "contact.damping={} -q -o {}", (dir_ / "cases/paper.yaml").string(), damping, out));
+    const test::Output o =
+        cyclo(fmt::format("simulate {} --set solver.t_end=0.02 --set metrics.window=[0,0.02] --set "
+                          "contact.damping={} -q -o {}",
+                          (dir_ / "cases/paper.yaml").string(), damping, out));
     EXPECT_EQ(o.code, 0) << o.out;
     const std::string json = test::read_text(out + "/metrics.json");
     double peak = 0;
@@ -175,7 +178,8 @@ TEST_F(BoundaryStudy, BracketsThePeakPenetrationAtEveryDesignPoint) {
   const test::Output o = cyclo("run " + study() + " --db " + db() + " -j 2");
   ASSERT_EQ(o.code, 0) << o.out;
   EXPECT_NE(o.out.find("boundary along failure.penetration, design points: 2 found (view b_pen)"),
-            std::string::npos) << o.out;
+            std::string::npos)
+      << o.out;
   const int most = bound(1e-7, 1e-4, 0.01, true);
   for (const double damping : {200.0, 300.0}) {
     const double peak = peak_penetration(damping);
@@ -183,13 +187,16 @@ TEST_F(BoundaryStudy, BracketsThePeakPenetrationAtEveryDesignPoint) {
     ASSERT_LT(peak, 1e-4);
     const auto b = rows(db(), fmt::format("SELECT low, high, criterion_low, criterion_high, "
                                           "evaluations, outcome FROM b_pen WHERE "
-                                          "contact_damping = {}", damping));
+                                          "contact_damping = {}",
+                                          damping));
     ASSERT_EQ(b.size(), 1u);
     double low = 0, high = 0;
     int c_low = 0, c_high = 0, evaluations = 0;
     char outcome[32] = {};
     ASSERT_EQ(std::sscanf(b[0].c_str(), "%lf|%lf|%d|%d|%d|%31s", &low, &high, &c_low, &c_high,
-                          &evaluations, outcome), 6) << b[0];
+                          &evaluations, outcome),
+              6)
+        << b[0];
     SCOPED_TRACE(fmt::format("damping {}: peak {} in [{}, {}]", damping, peak, low, high));
     // converged = 1 exactly when failure.penetration >= the peak (a penetration above it
     // stops the run): the peak lies in (low, high].
@@ -202,11 +209,13 @@ TEST_F(BoundaryStudy, BracketsThePeakPenetrationAtEveryDesignPoint) {
     EXPECT_EQ(std::string(outcome), "found");
     // Every evaluation is an ordinary job with its row in v_pen.
     EXPECT_EQ(count(db(), fmt::format("SELECT count(*) FROM v_pen WHERE contact_damping = {} AND "
-                                      "status IN ('done', 'diverged')", damping)),
+                                      "status IN ('done', 'diverged')",
+                                      damping)),
               evaluations);
     EXPECT_EQ(count(db(), fmt::format("SELECT count(*) FROM v_pen WHERE contact_damping = {} AND "
                                       "converged = 1 AND failure_penetration < {:.17g}",
-                                      damping, peak)), 0);
+                                      damping, peak)),
+              0);
   }
   EXPECT_EQ(count(db(), "SELECT count(*) FROM jobs"), count(db(), "SELECT count(*) FROM v_pen"));
 }
@@ -259,8 +268,9 @@ TEST_F(BoundaryStudy, AnInterruptedStudyResumesSimulatingNothingStored) {
   ASSERT_EQ(WEXITSTATUS(status), 130);
   const long long kept =
       count(database, "SELECT count(*) FROM jobs WHERE status IN ('done', 'diverged')");
-  const auto kept_rows = rows(database, "SELECT hash, finished FROM jobs WHERE status IN "
-                                        "('done', 'diverged') ORDER BY hash");
+  const auto kept_rows = rows(database,
+                              "SELECT hash, finished FROM jobs WHERE status IN "
+                              "('done', 'diverged') ORDER BY hash");
   EXPECT_EQ(count(database, "SELECT count(*) FROM b_pen WHERE outcome = 'searching'"), 2);
 
   const test::Output resumed = cyclo("run " + s + " --db " + database + " -j 2");
@@ -269,10 +279,14 @@ TEST_F(BoundaryStudy, AnInterruptedStudyResumesSimulatingNothingStored) {
   EXPECT_EQ(total, count(database, "SELECT sum(evaluations) FROM b_pen"));
   // It ran exactly the evaluations not stored before, and left those stored as they were.
   EXPECT_NE(resumed.out.find(fmt::format("{} already stored; ran {}:", kept, total - kept)),
-            std::string::npos) << resumed.out;
+            std::string::npos)
+      << resumed.out;
   for (const auto& r : kept_rows)
     EXPECT_EQ(count(database, fmt::format("SELECT count(*) FROM jobs WHERE hash || '|' || "
-                                          "finished = '{}'", r)), 1) << r;
+                                          "finished = '{}'",
+                                          r)),
+              1)
+        << r;
   EXPECT_EQ(count(database, "SELECT count(*) FROM b_pen WHERE outcome = 'found'"), 2);
   // The same search as a run that was never interrupted.
   ASSERT_EQ(cyclo("run " + s + " --db " + db("whole.db") + " -j 1").code, 0);
@@ -286,8 +300,9 @@ TEST_F(BoundaryStudy, NoBoundaryInRangeIsAnOutcomeNotAnError) {
       "criterion: converged, tol: 0.01}\n";
   const test::Output o = cyclo("run " + study(block) + " --db " + db());
   ASSERT_EQ(o.code, 0) << o.out;
-  EXPECT_EQ(rows(db(), "SELECT contact_damping, low, high, criterion_low, criterion_high, "
-                       "evaluations, outcome FROM b_pen ORDER BY point"),
+  EXPECT_EQ(rows(db(),
+                 "SELECT contact_damping, low, high, criterion_low, criterion_high, "
+                 "evaluations, outcome FROM b_pen ORDER BY point"),
             (std::vector<std::string>{"200|0.001|0.01|1|1|2|none_in_range",
                                       "300|0.001|0.01|1|1|2|none_in_range"}));
 }
@@ -298,34 +313,44 @@ TEST_F(BoundaryStudy, BadBlocksAreRefusedWithTheirPlace) {
   };
   const std::string head = "  - boundary:\n      key: ";
   const std::vector<Bad> bad = {
-      {head + "profile.curvature\n      range: [1, 2]\n      criterion: converged\n      tol: 0.1\n",
+      {head +
+           "profile.curvature\n      range: [1, 2]\n      criterion: converged\n      tol: 0.1\n",
        "pen.yaml:7:12: boundary.key: profile.curvature is not a real number"},
-      {head + "profile.points\n      range: [1000, 2000]\n      criterion: converged\n      tol: 10\n",
+      {head +
+           "profile.points\n      range: [1000, 2000]\n      criterion: converged\n      tol: 10\n",
        "pen.yaml:7:12: boundary.key: profile.points is not a real number"},
-      {head + "solver.dt\n      range: [1.0e-5, 1.0e-5]\n      criterion: converged\n      tol: 0.1\n",
+      {head +
+           "solver.dt\n      range: [1.0e-5, 1.0e-5]\n      criterion: converged\n      tol: 0.1\n",
        "pen.yaml:8:14: boundary.range: its ends are equal"},
-      {head + "solver.dt\n      range: [1.0e-6, 1.0e-5]\n      criterion: converged\n      tol: 0\n",
+      {head +
+           "solver.dt\n      range: [1.0e-6, 1.0e-5]\n      criterion: converged\n      tol: 0\n",
        "pen.yaml:10:12: boundary.tol: expected a number > 0"},
-      {head + "solver.dt\n      range: [1.0e-6, 1.0e-5]\n      criterion: converged\n      tol: -1\n",
+      {head +
+           "solver.dt\n      range: [1.0e-6, 1.0e-5]\n      criterion: converged\n      tol: -1\n",
        "pen.yaml:10:12: boundary.tol: expected a number > 0"},
-      {head + "solver.dt\n      range: [1.0e-6, 1.0e-5]\n      criterion: convergd\n      tol: 0.1\n",
+      {head +
+           "solver.dt\n      range: [1.0e-6, 1.0e-5]\n      criterion: convergd\n      tol: 0.1\n",
        "pen.yaml:9:18: boundary.criterion: unknown metric convergd — did you mean converged?"},
       {head + "solver.dt\n      range: [1.0e-6, 1.0e-5]\n      criterion: {metric: torque_out_p2q, "
               "above: 1}\n      tol: 0.1\n",
        "pen.yaml:9:27: boundary.criterion: unknown metric torque_out_p2q"},
-      {head + "solver.dt\n      range: [1.0e-6, 1.0e-5]\n      criterion: torque_out_p2p\n      tol: 0.1\n",
+      {head + "solver.dt\n      range: [1.0e-6, 1.0e-5]\n      criterion: torque_out_p2p\n      "
+              "tol: 0.1\n",
        "pen.yaml:9:18: boundary.criterion: torque_out_p2p is not a 0/1 metric"},
       {head + "solver.dt\n      range: [0, 1.0e-5]\n      scale: log\n      criterion: converged\n"
               "      tol: 0.1\n",
        "pen.yaml:8:14: boundary.range: scale log needs positive ends"},
-      {head + "solver.dt\n      range: [1.0e-6, 1.0e-5]\n      criterion: converged\n      tol: 0.1\n"
-              "      members: 5\n",
+      {head +
+           "solver.dt\n      range: [1.0e-6, 1.0e-5]\n      criterion: converged\n      tol: 0.1\n"
+           "      members: 5\n",
        "pen.yaml:11:16: boundary.members: ensembles (members > 1) need the case key "
        "solver.perturbation"},
-      {head + "contact.damping\n      range: [100, 300]\n      criterion: converged\n      tol: 1\n",
+      {head +
+           "contact.damping\n      range: [100, 300]\n      criterion: converged\n      tol: 1\n",
        "pen.yaml:5:5: contact.damping is searched by the boundary block at"},
-      {head + "solver.dt\n      range: [1.0e-6, 1.0e-5]\n      criterion: converged\n      tol: 0.1\n"
-              "      tolerance: 0.1\n",
+      {head +
+           "solver.dt\n      range: [1.0e-6, 1.0e-5]\n      criterion: converged\n      tol: 0.1\n"
+           "      tolerance: 0.1\n",
        "pen.yaml:11:7: boundary: unknown key tolerance"},
   };
   for (const Bad& b : bad) {
