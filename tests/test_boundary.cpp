@@ -360,3 +360,15 @@ TEST_F(BoundaryStudy, BadBlocksAreRefusedWithTheirPlace) {
   }
   EXPECT_FALSE(fs::exists(db()));
 }
+
+TEST_F(BoundaryStudy, ExpandListsTheDesignPointsAndTheBound) {
+  const test::Output o = cyclo("expand " + study());
+  ASSERT_EQ(o.code, 0) << o.out;
+  // ln(1000) / ln(1.01) = 694.2: 10 bisections, 12 evaluations.
+  EXPECT_NE(o.out.find("2 design points, each searched along failure.penetration in [1e-07, "
+                       "0.0001] (log scale, tol 0.01): at most 12 evaluations each, at most 24 "
+                       "jobs in all"),
+            std::string::npos)
+      << o.out;
+  EXPECT_EQ(bound(1e-7, 1e-4, 0.01, true), 12);
+}
