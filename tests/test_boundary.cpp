@@ -239,8 +239,8 @@ TEST_F(BoundaryStudy, SameResultsAtOneAndTwoThreadsAndAReplaySimulatesNothing) {
 }
 
 TEST_F(BoundaryStudy, AnInterruptedStudyResumesSimulatingNothingStored) {
-  // Longer runs (0.1 s) so that Ctrl-C lands in the middle of the search.
-  const std::string s = study(kBlock, 0.1);
+  // Longer runs (0.05 s) so that Ctrl-C lands in the middle of the search.
+  const std::string s = study(kBlock, 0.05);
   const std::string database = db();
   const pid_t child = fork();
   if (child == 0) {
