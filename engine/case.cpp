@@ -25,7 +25,7 @@ CYCLO_ENUM_NAMES(Integrator, "rk2", "rk2_midpoint", "rk4", "dopri5")
 
 bool is_later_key(std::string_view key) {
   static constexpr std::string_view kLater[] = {
-      "",  // (none yet)
+      "solver.perturbation",
   };
   for (std::string_view k : kLater)
     if (k == key) return true;
@@ -193,6 +193,8 @@ std::vector<CaseProblem> validate(const Case& c) {
                            v.t_end / v.dt_min, v.dt_min, v.t_end));
   check.ge("solver.baumgarte.alpha", v.baumgarte.alpha, 0);
   check.ge("solver.baumgarte.beta", v.baumgarte.beta, 0);
+  check.ge("solver.perturbation", v.perturbation, 0);
+  check.le("solver.perturbation", v.perturbation, kMaxPerturbation);
 
   check.gt("failure.penetration", c.failure.penetration, 0);
   check.gt("failure.force", c.failure.force, 0);

@@ -139,7 +139,14 @@ struct SolverOptions {
   double dt_max = 1.0e-4;
   double t_end = 0.5;  // [s]
   BaumgarteOptions baumgarte;
+  // Ensemble member k: wheel 1 starts k ulps off its conjugate angle (MODEL.md §10);
+  // 0 is the plain job.
+  int perturbation = 0;
 };
+
+// The largest solver.perturbation: 1000 ulps of wheel 1's angle are 2.8e-14 rad in double
+// state (far below any tolerance of a gearbox), and 1.5e-5 rad in float state.
+constexpr int kMaxPerturbation = 1000;
 
 struct FailureOptions {
   double penetration = 1.0e-3;  // delta_fail [m]
@@ -247,6 +254,7 @@ void for_each_key(Case_& c, F&& f) {
   f("solver.t_end", v.t_end);
   f("solver.baumgarte.alpha", v.baumgarte.alpha);
   f("solver.baumgarte.beta", v.baumgarte.beta);
+  f("solver.perturbation", v.perturbation);
   f("failure.penetration", c.failure.penetration);
   f("failure.force", c.failure.force);
   f("metrics.window", c.metrics.window);

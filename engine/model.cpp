@@ -131,6 +131,10 @@ Model::Model(const Case& c)
     const Eigen::Vector2d centre = polar(g.eccentricity, cam_angle[w]);
     initial_state.segment<3>(3 * (kWheel0 + w)) << centre.x(), centre.y(), wheel_angle0[w];
   }
+  // An ensemble member starts a few ulps off (the state is double: solver.state_precision
+  // single would pass Precision::single).
+  initial_state[3 * kWheel0 + 2] =
+      perturbed_angle(wheel_angle0[0], c.solver.perturbation, Precision::double_);
   const double rp = pitch_radius(g);
   for (int k = 0; k < sleeves_ext; ++k)
     initial_state.segment<2>(3 * (kSleeveExt0 + k)) = polar(rp, kTwoPi * k / sleeves_ext);
@@ -152,6 +156,18 @@ Model::Model(const Case& c)
       v[3 * (sleeve_int0() + j)] = u.x(), v[3 * (sleeve_int0() + j) + 1] = u.y();
     }
   }
+}
+
+double perturbed_angle(double angle, int k, Precision state) {
+  if (k == 0) return angle;
+  constexpr double up = std::numeric_limits<double>::infinity();
+  if (state == Precision::single) {
+    float a = static_cast<float>(angle);
+    for (int i = 0; i < k; ++i) a = std::nextafter(a, static_cast<float>(up));
+    return a;
+  }
+  for (int i = 0; i < k; ++i) angle = std::nextafter(angle, up);
+  return angle;
 }
 
 constexpr double kNoParameter = std::numeric_limits<double>::quiet_NaN();

@@ -131,6 +131,11 @@ double kinetic_energy(const Model& m, const Eigen::VectorXd& y);  // [J]
 double constraint_violation(const Model& m, double t, const Eigen::VectorXd& y,
                             Workspace& ws);  // largest |C| [m or rad]
 
+// Wheel 1's starting angle as ensemble member k (MODEL.md §10): `angle` moved k ulps up in
+// the state's precision; in float state the angle is first rounded to float, as the state
+// is, so that the first rounding does not erase the offset. k = 0 returns `angle` itself.
+double perturbed_angle(double angle, int k, Precision state);
+
 // The wheel's angle minus its conjugate angle given the input shaft angle [rad].
 double wheel_lag(const Model& m, int wheel, const Eigen::VectorXd& y);
 

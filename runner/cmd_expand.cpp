@@ -19,20 +19,27 @@ struct ExpandArgs {
 int run_expand(const ExpandArgs& a) {
   const Study s = load_study(a.study, a.sets, a.max_jobs);
   const auto swept = s.swept_names();
-  std::string table = fmt::format("{:>8}  {:<16}", "index", "job");
+  const bool ensemble = s.ensemble.members > 0;
+  // In an ensemble, the design point and its member (solver.perturbation) of every job.
+  std::string table = fmt::format("{:>8}  {:<16}{}", "index", "job", ensemble ? "     point" : "");
   for (const auto& k : swept) table += fmt::format("  {}", k);
   table += "\n";
   JobSequence seq(s);
   Job job;
-  long long n = 0;
+  long long n = 0, points = 0;
   while (seq.next(job)) {
+    points = job.point + 1;
     if (n++ >= a.limit) continue;
     table += fmt::format("{:>8}  {:<16}", job.index, job_hash(job.value).substr(0, 16));
+    if (ensemble) table += fmt::format("  {:>8}", job.point);
     for (const auto& [key, value] : job_parameters(s, job.value))
       table += fmt::format("  {:>{}}", value, key.size());
     table += "\n";
   }
   fmt::print("study {}: {} jobs", s.name, n);
+  if (ensemble)
+    fmt::print(" ({} design points x {} members, solver.perturbation {}..{})", points,
+               s.ensemble.members, s.ensemble.first, s.ensemble.first + s.ensemble.members - 1);
   if (seq.repeats() > 0)
     fmt::print(" ({} sweep entries, {} of them repeat another job)", s.raw_size(), seq.repeats());
   fmt::print("; swept: {}\n{}", fmt::join(swept, ", "), table);

@@ -464,7 +464,16 @@ void apply_block(const SweepBlock& b, long long j, Case& c) {
   }
 }
 
-// Where block b wrote key k for job j (for messages about a job that fails validation).
+// Job j of block b: its design point j / M of the block, and in an ensemble the member
+// first + j % M.
+void apply_job(const Study& s, const SweepBlock& b, long long j, Case& c) {
+  apply_block(b, j / s.members(), c);
+  if (s.ensemble.members > 0)
+    c.solver.perturbation = s.ensemble.first + static_cast<int>(j % s.members());
+}
+
+// Where block b wrote key k for its design point j (for messages about a job that fails
+// validation).
 Origin origin_in_block(const SweepBlock& b, long long j, int k) {
   auto find = [&](const std::vector<Assignment>& list) -> std::optional<Origin> {
     for (const auto& a : list)
@@ -496,7 +505,7 @@ Origin origin_in_block(const SweepBlock& b, long long j, int k) {
 }
 
 const std::set<std::string> kStudyKeys = {"study", "description", "case", "set",
-                                          "sweep", "timeseries", "db"};
+                                          "sweep", "ensemble", "timeseries", "db"};
 
 }  // namespace
 
@@ -521,7 +530,7 @@ long long SweepBlock::size() const {
 long long Study::raw_size() const {
   long long n = 0;
   for (const auto& b : blocks) n = saturating_add(n, b.size());
-  return n;
+  return saturating_mul(n, members());
 }
 
 std::vector<std::string> Study::swept_names() const {
@@ -632,6 +641,68 @@ void read_timeseries(const YAML::Node& t, Study& s, Problems& p) {
   }
 }
 
+// ensemble: {members: M, first: K}: the members are solver.perturbation K..K+M-1 of every
+// design point, appended to the swept keys (walked innermost).
+void read_ensemble(const YAML::Node& e, Study& s, const CaseBuilder& base, Problems& p) {
+  const std::string expected =
+      "expected {members: M, first: K} (M >= 2 members, solver.perturbation K..K+M-1; K "
+      "defaults to 0)";
+  if (!e.IsMap()) {
+    p.add(at(e, s.path), fmt::format("ensemble: {}, got {}", expected, describe(e)));
+    return;
+  }
+  static const std::vector<std::string> kKeys = {"members", "first"};
+  for (const auto& item : e) {
+    const std::optional<std::string> k = read_string(item.first);
+    if (k && std::find(kKeys.begin(), kKeys.end(), *k) != kKeys.end()) continue;
+    const std::string hint = k ? nearest_name(*k, kKeys) : "";
+    p.add(at(item.first, s.path),
+          fmt::format("ensemble: unknown key {} (expected members or first){}",
+                      k ? *k : describe(item.first),
+                      hint.empty() ? "" : " — did you mean " + hint + "?"));
+  }
+  auto whole = [&](const char* key, long long lo, long long hi, long long fallback) {
+    const YAML::Node n = e[key];
+    if (!n) return fallback;
+    long long v = 0;
+    if (!read_integer(n, v) || v < lo || v > hi) {
+      p.add(at(n, s.path), fmt::format("ensemble.{}: expected a whole number from {} to {}, "
+                                       "got {}", key, lo, hi, describe(n)));
+      return fallback;
+    }
+    return v;
+  };
+  if (!e["members"]) {
+    p.add(at(e, s.path), "ensemble: missing key members: (" + expected + ")");
+    return;
+  }
+  const long long first = whole("first", 0, kMaxPerturbation, 0);
+  const long long members = whole("members", 2, kMaxPerturbation + 1, 0);
+  if (members == 0) return;
+  if (first + members - 1 > kMaxPerturbation) {
+    p.add(at(e, s.path), fmt::format("ensemble: members {} from first {} reach "
+                                     "solver.perturbation {}, above its bound {}",
+                                     members, first, first + members - 1, kMaxPerturbation));
+    return;
+  }
+  const int key = key_index("solver.perturbation");
+  if (std::find(s.swept.begin(), s.swept.end(), key) != s.swept.end()) {
+    p.add(at(e, s.path), "ensemble: the sweep also sweeps solver.perturbation; the members of "
+                         "an ensemble are its values (drop one of the two)");
+    return;
+  }
+  if (s.base.solver.perturbation != 0) {
+    const Origin* o = base.origin("solver.perturbation");
+    p.add(at(e, s.path), fmt::format("ensemble: solver.perturbation is also set to {}{}; the "
+                                     "members of an ensemble are its values (drop the set)",
+                                     s.base.solver.perturbation,
+                                     o ? " at " + o->place() : ""));
+    return;
+  }
+  s.ensemble = {static_cast<int>(members), static_cast<int>(first)};
+  s.swept.push_back(key);
+}
+
 }  // namespace
 
 Study load_study(const std::string& path, std::span<const std::string> sets, long long max_jobs) {
@@ -652,12 +723,12 @@ Study load_study(const std::string& path, std::span<const std::string> sets, lon
     const std::optional<std::string> k = read_string(item.first);
     if (!k)
       p.add(at(item.first, path), fmt::format("expected a study key (study, description, case, "
-                                              "set, sweep, timeseries or db), got {}",
+                                              "set, sweep, ensemble, timeseries or db), got {}",
                                               describe(item.first)));
     else if (!kStudyKeys.contains(*k))
       p.add(at(item.first, path),
             fmt::format("unknown study key {} (expected study, description, case, set, sweep, "
-                        "timeseries or db){}", *k,
+                        "ensemble, timeseries or db){}", *k,
                         is_case_key(*k) || suggest_key(*k) != ""
                             ? " — case keys go under set: or sweep:" : ""));
   }
@@ -720,6 +791,7 @@ Study load_study(const std::string& path, std::span<const std::string> sets, lon
     p.add(at(sweep, path), "sweep: expected a list of blocks (- grid: ..., - zip: ..., ...)");
   else
     for (const auto& block : sweep) parser.block(block);
+  if (root["ensemble"]) read_ensemble(root["ensemble"], s, base, p);
   if (root["timeseries"]) read_timeseries(root["timeseries"], s, p);
   p.throw_if_any();
 
@@ -737,15 +809,16 @@ Study load_study(const std::string& path, std::span<const std::string> sets, lon
 }
 
 bool JobSequence::next(Job& job) {
+  const long long members = study_.members();
   while (block_ < study_.blocks.size()) {
     const SweepBlock& b = study_.blocks[block_];
-    if (local_ >= b.size()) {
+    if (local_ >= saturating_mul(b.size(), members)) {
       ++block_, local_ = 0;
       continue;
     }
     const long long j = local_++;
     job.value = study_.base;
-    apply_block(b, j, job.value);
+    apply_job(study_, b, j, job.value);
     if (!seen_.insert(case_fingerprint(job.value)).second) {
       ++repeats_;
       continue;
@@ -760,13 +833,15 @@ bool JobSequence::next(Job& job) {
       for (const auto& prob : problems) {
         const int k = key_index(prob.key);
         const bool swept = std::find(study_.swept.begin(), study_.swept.end(), k) != study_.swept.end();
-        const Origin o = origin_in_block(b, j, swept ? k : study_.swept.front());
+        const Origin o = origin_in_block(b, j / members, swept ? k : study_.swept.front());
         all += (all.empty() ? "" : "\n") + o.prefix() +
                fmt::format("{}: {} (in job {}: {})", prob.key, prob.message, unique_, values);
       }
       throw InputError(all);
     }
     job.index = unique_++;
+    if (j % members == 0) ++points_;  // a design point's first member (repeated together)
+    job.point = points_ - 1;
     job.block = static_cast<int>(block_);
     job.local = j;
     return true;
@@ -776,7 +851,7 @@ bool JobSequence::next(Job& job) {
 
 Case JobSequence::job_at(int block, long long local) const {
   Case c = study_.base;
-  apply_block(study_.blocks[static_cast<size_t>(block)], local, c);
+  apply_job(study_, study_.blocks[static_cast<size_t>(block)], local, c);
   return c;
 }
 

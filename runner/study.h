@@ -13,12 +13,18 @@
 //     - list: [{KEY: VALUE, ...}, ...]
 //     - centered: {center: {KEY: X}, steps: {KEY: [step, count]}}
 //     - random: {samples: N, seed: S, vary: {KEY: {uniform: [a, b]} | {loguniform: [a, b]}}}
+//   ensemble: {members: M, first: K}   # optional: every design point runs as members
+//                                      # solver.perturbation = K..K+M-1 (K defaults to 0)
 //   timeseries: {every: 100, channels: [torque_out, ...]}   # optional
 //   db: results.db                  # optional, relative to the current directory
 //
 // VALUES: a list, a single value, {linspace: [a, b, n]}, {logspace: [a, b, n]} (values, not
 // exponents) or {range: [start, stop, step]} (stop excluded). Generated values are the
 // decimals a user would have typed where they lie that close (typed_decimal).
+//
+// An ensemble (MODEL.md §10) is one more swept key, solver.perturbation, appended to the
+// study's swept keys and walked innermost: the members of a design point (the values of
+// the other swept keys) are consecutive jobs.
 #pragma once
 
 #include <cstdint>
@@ -66,6 +72,12 @@ struct TimeseriesRequest {
   std::vector<std::string> channels;  // empty: all
 };
 
+// ensemble: {members: M, first: K}; members 0 when the study has none.
+struct Ensemble {
+  int members = 0;
+  int first = 0;
+};
+
 struct Study {
   std::string name;
   std::string description;
@@ -78,7 +90,11 @@ struct Study {
   TimeseriesRequest timeseries;
   Case base;                                            // case file + set + --set
   std::vector<SweepBlock> blocks;
-  std::vector<int> swept;  // swept keys, first-appearance order
+  std::vector<int> swept;  // swept keys, first-appearance order (solver.perturbation last
+                           // in an ensemble)
+  Ensemble ensemble;
+  // Jobs per design point of the sweep: the members of an ensemble, else 1.
+  long long members() const { return ensemble.members > 0 ? ensemble.members : 1; }
 
   long long raw_size() const;  // jobs before removing repeats
   std::vector<std::string> swept_names() const;
@@ -99,6 +115,8 @@ double typed_decimal(double x);
 
 struct Job {
   long long index = 0;  // among the study's unique jobs
+  long long point = 0;  // its design point, among the study's unique ones (= index without
+                        // an ensemble)
   Case value;
   // Where the sweep made it: its block and its index in the block (for job_at()).
   int block = 0;
@@ -121,6 +139,7 @@ class JobSequence {
   size_t block_ = 0;
   long long local_ = 0;
   long long unique_ = 0;
+  long long points_ = 0;
   long long repeats_ = 0;
   struct PairHash {
     size_t operator()(const std::pair<uint64_t, uint64_t>& p) const { return p.first ^ p.second; }

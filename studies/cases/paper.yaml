@@ -52,6 +52,7 @@ solver:
   dt_max: 1.0e-4
   t_end: 0.5           # [s]
   baumgarte: {alpha: 0.0, beta: 0.0}
+  perturbation: 0      # ensemble member k: wheel 1 starts k ulps off its conjugate angle
 failure: {penetration: 1.0e-3, force: 1.0e6}   # [m], [N]
 metrics: {window: [0.25, 0.5]}   # [s] steady-state window for the statistics
 output: {every: 10}              # time-series decimation, in steps
