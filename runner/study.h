@@ -106,6 +106,9 @@ struct Study {
 // bounds raw_size().
 Study load_study(const std::string& path, std::span<const std::string> sets = {},
                  long long max_jobs = 1'000'000);
+// The same from the file's text; `path` names it in messages, and case: is relative to it.
+Study parse_study(std::string yaml_text, const std::string& path, std::span<const std::string> sets = {},
+                  long long max_jobs = 1'000'000);
 
 // A generated value as a user would have typed it: the shortest decimal of at most 8
 // significant digits within 1e-12 relative of x (logspace's 0.010000000000000005 is 0.01,
