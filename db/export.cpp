@@ -9,6 +9,7 @@
 #include "db/json.h"
 #include "db/results.h"
 #include "db/sqlite.h"
+#include "db/statistics_view.h"
 
 namespace cyclo {
 
@@ -79,6 +80,12 @@ std::string to_json(sql::Statement& q) {
 std::string export_study(ResultsDb& db, const std::string& study, TableFormat format) {
   auto q = db.connection().prepare(
       fmt::format("SELECT * FROM {} ORDER BY idx", sql::quote_identifier(study_view_name(study))));
+  return format == TableFormat::csv ? to_csv(q) : to_json(q);
+}
+
+std::string export_statistics(ResultsDb& db, const std::string& study, TableFormat format) {
+  auto q = db.connection().prepare(
+      "SELECT * FROM " + sql::quote_identifier(statistics_view_name(study)));
   return format == TableFormat::csv ? to_csv(q) : to_json(q);
 }
 

@@ -19,6 +19,7 @@
 
 #include "db/json.h"
 #include "db/sqlite.h"
+#include "db/statistics_view.h"
 
 namespace cyclo {
 
@@ -488,9 +489,13 @@ void Schema::refresh_view(long long study) {
       "CREATE VIEW {} AS SELECT\n  {}\nFROM study_jobs sj JOIN jobs j ON j.id = sj.job\n"
       "WHERE sj.study = {}",
       sql::quote_identifier(view), columns, study);
-  if (stored_sql(db_, view) == sql) return;  // readers keep their plans
-  db_.exec("DROP VIEW IF EXISTS " + sql::quote_identifier(view));
-  db_.exec(sql);
+  if (stored_sql(db_, view) != sql) {  // else readers keep their plans
+    db_.exec("DROP VIEW IF EXISTS " + sql::quote_identifier(view));
+    db_.exec(sql);
+  }
+  std::vector<std::string> metrics;
+  for (const Definition* d : shown) metrics.push_back(d->name);
+  refresh_statistics_view(db_, name, swept, metrics);
 }
 
 size_t Schema::swept_columns() {

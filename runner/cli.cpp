@@ -44,6 +44,8 @@ constexpr Command kCommands[] = {
     {"merge", "Merge result databases (shards of a study, or several studies)", setup_merge},
     {"export", "Write a study's results (or a stored time series) as CSV or JSON",
      setup_export},
+    {"compare", "Say which metric differences between design points are significant",
+     setup_compare},
     {"slurm", "Write (and optionally submit) a Slurm job-array script for a study",
      setup_slurm},
     {"migrate", "Upgrade a results database written by an earlier cyclo", setup_migrate},

@@ -1,4 +1,4 @@
-// cyclo export --db FILE (--study NAME [--format csv|json] | --timeseries JOB) [-o FILE]:
+// cyclo export --db FILE (--study NAME [--stats] [--format csv|json] | --timeseries JOB) [-o FILE]:
 // a study's table or a job's stored time series, as a file for other tools.
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -8,6 +8,7 @@
 #include "db/export.h"
 #include "db/results.h"
 #include "db/sqlite.h"
+#include "db/statistics_view.h"
 #include "runner/commands.h"
 #include "runner/errors.h"
 #include "runner/job.h"
@@ -23,6 +24,7 @@ struct ExportArgs {
   std::string job;
   std::string format = "csv";
   std::string out;
+  bool stats = false;
 };
 
 std::string study_table(ResultsDb& db, const ExportArgs& a) {
@@ -32,7 +34,15 @@ std::string study_table(ResultsDb& db, const ExportArgs& a) {
         fmt::format("{}: no study '{}' (studies: {})", a.db, a.study,
                     names.empty() ? "none" : fmt::format("{}", fmt::join(names, ", "))));
   }
-  return export_study(db, a.study, a.format == "json" ? TableFormat::json : TableFormat::csv);
+  const TableFormat format = a.format == "json" ? TableFormat::json : TableFormat::csv;
+  if (!a.stats) return export_study(db, a.study, format);
+  if (!db.connection().prepare("SELECT 1 FROM sqlite_schema WHERE name = ?")
+           .bind(1, statistics_view_name(a.study))
+           .step())
+    throw InputError(fmt::format("{}: study '{}' has no members, so no statistics view (a study "
+                                 "has them with ensemble: {{members: M}})",
+                                 a.db, a.study));
+  return export_statistics(db, a.study, format);
 }
 
 std::string series_table(ResultsDb& db, const ExportArgs& a) {
@@ -82,6 +92,10 @@ void setup_export(CLI::App& sub, Action& action) {
                      ->type_name("JOB");
   auto* format = sub.add_option("--format", a->format, "csv (default) or json")
                      ->check(CLI::IsMember({"csv", "json"}));
+  auto* stats = sub.add_flag("--stats", a->stats,
+                             "With --study: its statistics over the members of each design "
+                             "point (the view s_NAME)");
+  stats->needs(study);
   study->excludes(series);
   format->excludes(series);
   sub.add_option("-o,--output", a->out, "Write here instead of standard output");
@@ -89,7 +103,9 @@ void setup_export(CLI::App& sub, Action& action) {
       "The table has one row per job (idx, job, status, one column per swept key with dots as\n"
       "'_', one per metric). CSV: a header row, NULL as an empty field. JSON: an array of\n"
       "objects, NULL as null. Numbers in shortest round-trip form: reading them back gives\n"
-      "the stored bits (pandas: read_csv(..., float_precision='round_trip')).");
+      "the stored bits (pandas: read_csv(..., float_precision='round_trip')). With --stats:\n"
+      "one row per design point (members, done, diverged, per metric _n _mean _std _min _max\n"
+      "_ci95; convergence_time's quartiles, converged_share).");
   sub.callback([&action, a] { action = [a] { return run_export(*a); }; });
 }
 

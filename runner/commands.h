@@ -23,6 +23,7 @@ void setup_status(CLI::App& sub, Action& action);
 void setup_repro(CLI::App& sub, Action& action);
 void setup_merge(CLI::App& sub, Action& action);
 void setup_export(CLI::App& sub, Action& action);
+void setup_compare(CLI::App& sub, Action& action);
 void setup_slurm(CLI::App& sub, Action& action);
 void setup_migrate(CLI::App& sub, Action& action);
 

@@ -555,3 +555,53 @@ TEST(JobIdentity, IdsOfCycloZeroOneStay) {
   }
   EXPECT_EQ(compared, 17);
 }
+
+// ensemble: {members: M, first: K}: every design point as M consecutive jobs, perturbation
+// K..K+M-1 (MODEL.md §10); member 0 is the plain job, with its id.
+TEST_F(StudyFile, EnsembleRunsEveryDesignPointAsItsMembers) {
+  const Study s = load_study(write("  - grid: {contact.damping: [100, 200]}\n",
+                                   "ensemble: {members: 3}\n"));
+  EXPECT_EQ(s.swept_names(), (std::vector<std::string>{"contact.damping", "solver.perturbation"}));
+  EXPECT_EQ(s.raw_size(), 6);
+  const auto j = jobs(s);
+  ASSERT_EQ(j.size(), 6u);
+  for (size_t i = 0; i < j.size(); ++i) {
+    EXPECT_EQ(j[i].value.contact.damping, i < 3 ? 100 : 200) << i;
+    EXPECT_EQ(j[i].value.solver.perturbation, static_cast<int>(i % 3)) << i;
+    EXPECT_EQ(j[i].point, static_cast<long long>(i / 3)) << i;
+  }
+  // Member 0 is the job of the study without an ensemble, by its id.
+  const auto plain = jobs(load_study(write("  - grid: {contact.damping: [100, 200]}\n")));
+  EXPECT_EQ(job_hash(j[0].value), job_hash(plain[0].value));
+  EXPECT_EQ(job_hash(j[3].value), job_hash(plain[1].value));
+  EXPECT_NE(job_hash(j[1].value), job_hash(j[0].value));
+  // first: K shifts the members.
+  const auto shifted = jobs(load_study(write("  - grid: {contact.damping: [100]}\n",
+                                             "ensemble: {members: 2, first: 5}\n")));
+  ASSERT_EQ(shifted.size(), 2u);
+  EXPECT_EQ(shifted[0].value.solver.perturbation, 5);
+  EXPECT_EQ(shifted[1].value.solver.perturbation, 6);
+}
+
+TEST_F(StudyFile, EnsembleRefusals) {
+  struct Bad {
+    std::string sweep, extra, expect;
+  } cases[] = {
+      {"  - grid: {solver.perturbation: [0, 1]}\n", "ensemble: {members: 2}\n",
+       "ensemble: the sweep also sweeps solver.perturbation"},
+      {"  - grid: {contact.damping: [1]}\n", "set: {solver.perturbation: 2}\nensemble: {members: 2}\n",
+       "ensemble: solver.perturbation is also set to 2"},
+      {"  - grid: {contact.damping: [1]}\n", "ensemble: {members: 1}\n",
+       "study.yaml:3:21: ensemble.members: expected a whole number from 2 to 1001, got \"1\""},
+      {"  - grid: {contact.damping: [1]}\n", "ensemble: {member: 3}\n",
+       "ensemble: unknown key member (expected members or first) — did you mean members?"},
+      {"  - grid: {contact.damping: [1]}\n", "ensemble: 3\n", "ensemble: expected {members: M"},
+      {"  - grid: {contact.damping: [1]}\n", "ensemble: {members: 10, first: 995}\n",
+       "reach solver.perturbation 1004, above its bound 1000"},
+      {"  - grid: {solver.perturbation: [-1]}\n", "", "solver.perturbation: must be at least 0"},
+  };
+  for (const auto& bad : cases) {
+    const std::string e = error(bad.sweep, bad.extra);
+    EXPECT_NE(e.find(bad.expect), std::string::npos) << bad.extra << " gave: " << e;
+  }
+}
