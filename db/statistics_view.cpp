@@ -72,8 +72,8 @@ std::string statistics_view_sql(const std::string& study, const std::vector<std:
 
   std::string rows = point_list.empty() ? "status" : point_list + ", status";
   std::string groups = (point_list.empty() ? "" : point_list + ",\n    ") +
-                       "count(*) AS members, total(status = 'done') AS done, "
-                       "total(status = 'diverged') AS diverged";
+                       "count(*) AS members, sum(status = 'done') AS done, "
+                       "sum(status = 'diverged') AS diverged";
   std::string out = (point_list.empty() ? "" : point_list + ",\n  ") + "members, done, diverged";
   for (const auto& m : metrics) {
     const std::string x = q(m), d = q("d_" + m), n = q(m + "_n");

@@ -5,12 +5,18 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
+#include <optional>
 #include <map>
 #include <set>
 
+#include "db/results.h"
 #include "db/sqlite.h"
+#include "db/statistics.h"
+#include "engine/sha256.h"
 #include "engine/case.h"
 #include "engine/model.h"
 #include "engine/simulate.h"
@@ -91,6 +97,219 @@ TEST(Perturbation, MembersTakeOtherTrajectories) {
   }
   EXPECT_EQ(fingerprints.size(), 3u);
   EXPECT_EQ(ripple.size(), 3u);
+}
+
+// ---- s_<study> on synthetic values -------------------------------------------------------
+
+const WriterDefinitions kThreeMetrics{{{"converged", 1, "Converged", "", ""},
+                                       {"convergence_time", 1, "Convergence time", "s", ""},
+                                       {"efficiency", 1, "Efficiency", "", ""}},
+                                      {},
+                                      {"test", "none", "nothing"}};
+
+// Study "ens": damping 100 with four members (two diverged, without an efficiency) and
+// damping 200 with two.
+std::string synthetic_database(const TempDir& dir) {
+  const std::string path = dir.file("s.db");
+  ResultsDb db(path, Access::create, kThreeMetrics);
+  const StudyRecord s{"ens", "", "study: ens\n", "[]", "case\n", sha256_hex("ens"),
+                      {"contact.damping", "solver.perturbation"}, "{}"};
+  struct Member {
+    double damping;
+    int k;
+    bool diverged;
+    double time;
+    std::optional<double> efficiency;
+  };
+  const Member members[] = {{100, 0, false, 0.5, 0.9},          {100, 1, true, 0.1, std::nullopt},
+                            {100, 2, false, 0.5, 0.8},          {100, 3, true, 0.3, std::nullopt},
+                            {200, 0, false, 0.5, 1e9 + 4},      {200, 1, false, 0.5, 1e9 + 16}};
+  std::vector<JobLink> links;
+  for (int i = 0; i < 6; ++i)
+    links.push_back({i, sha256_hex(std::to_string(i)), "{}",
+                     {{"contact.damping", fmt::format("{}", members[i].damping)},
+                      {"solver.perturbation", std::to_string(members[i].k)}}});
+  db.link_jobs(db.put_study(s, false), links, s.base_json);
+  for (int i = 0; i < 6; ++i) {
+    JobResult r;
+    r.id = links[i].id;
+    r.status = members[i].diverged ? JobStatus::diverged : JobStatus::done;
+    r.metrics = {{"converged", 1, members[i].diverged ? 0.0 : 1.0},
+                 {"convergence_time", 1, members[i].time},
+                 {"efficiency", 1, members[i].efficiency}};
+    db.store(r, Provenance{}, Holder{});
+  }
+  return path;
+}
+
+TEST(StatisticsView, CountsMembersAndLeavesOutNulls) {
+  TempDir dir;
+  sql::Connection c(synthetic_database(dir), sql::Open::read_only);
+  auto q = c.prepare(
+      "SELECT contact_damping, members, done, diverged, efficiency_n, efficiency_mean, "
+      "efficiency_std, efficiency_min, efficiency_max, efficiency_ci95, convergence_time_q1, "
+      "convergence_time_median, convergence_time_q3, converged_share FROM s_ens");
+  ASSERT_TRUE(q.step());
+  EXPECT_EQ(q.real(0), 100);
+  EXPECT_EQ(q.integer(1), 4);
+  EXPECT_EQ(q.integer(2), 2);
+  EXPECT_EQ(q.integer(3), 2);
+  EXPECT_EQ(q.integer(4), 2);  // the diverged members have no efficiency
+  EXPECT_NEAR(q.real(5), 0.85, 1e-15);
+  EXPECT_NEAR(q.real(6), std::sqrt(0.005), 1e-15);
+  EXPECT_EQ(q.real(7), 0.8);
+  EXPECT_EQ(q.real(8), 0.9);
+  // t(0.975, 1) = tan(0.475 pi).
+  EXPECT_NEAR(q.real(9) / (std::tan(0.475 * M_PI) * std::sqrt(0.005) / std::sqrt(2.0)), 1, 1e-12);
+  // Convergence times 0.1, 0.3, 0.5, 0.5: positions 0.75, 1.5, 2.25 (numpy's linear).
+  EXPECT_NEAR(q.real(10), 0.25, 1e-15);
+  EXPECT_NEAR(q.real(11), 0.4, 1e-15);
+  EXPECT_NEAR(q.real(12), 0.5, 1e-15);
+  EXPECT_EQ(q.real(13), 0.5);
+  ASSERT_TRUE(q.step());
+  EXPECT_EQ(q.real(0), 200);
+  EXPECT_EQ(q.integer(1), 2);
+  // 1e9 + {4, 16}: the spread survives the offset (two-pass), std = 12 / sqrt(2).
+  EXPECT_EQ(q.real(5), 1e9 + 10);
+  EXPECT_NEAR(q.real(6), 12 / std::sqrt(2.0), 1e-6);
+  EXPECT_EQ(q.real(11), 0.5);
+  EXPECT_FALSE(q.step());
+}
+
+// ---- a real study -------------------------------------------------------------------------
+
+// Friction mu 0.02 and 0.2 (efficiency about 0.985 and 0.977 over the window, members
+// scattered by about 2e-5 and 2e-4), 3 members each; and the design point mu 0.02 again as
+// members 3..5 in a second study.
+class EnsembleStudy : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new TempDir;
+    const std::string cases = dir_->file("cases");
+    std::filesystem::create_directories(cases);
+    std::filesystem::copy_file(std::string(CYCLO_SOURCE_DIR) + "/studies/cases/paper.yaml",
+                               cases + "/paper.yaml");
+    const char* common =
+        "case: cases/paper.yaml\n"
+        "set: {solver.t_end: 0.05, metrics.window: [0.025, 0.05], profile.points: 1000}\n";
+    std::ofstream(dir_->file("mu.yaml"))
+        << "study: mu\n" << common
+        << "sweep:\n  - grid: {contact.friction.mu: [0.02, 0.2]}\nensemble: {members: 3}\n";
+    std::ofstream(dir_->file("later.yaml"))
+        << "study: later\n" << common
+        << "sweep:\n  - grid: {contact.friction.mu: [0.02]}\nensemble: {members: 3, first: 3}\n";
+    db_ = dir_->file("r.db");
+    for (const char* s : {"mu.yaml", "later.yaml"}) {
+      const auto r = run_cyclo(fmt::format("run {} --db {} -j 2", dir_->file(s), db_));
+      ASSERT_EQ(r.code, 0) << r.out;
+    }
+  }
+  static void TearDownTestSuite() { delete dir_; }
+  static TempDir* dir_;
+  static std::string db_;
+};
+TempDir* EnsembleStudy::dir_ = nullptr;
+std::string EnsembleStudy::db_;
+
+TEST_F(EnsembleStudy, StatisticsViewAgreesWithTheJobsView) {
+  sql::Connection c(db_, sql::Open::read_only);
+  // The members' values from v_mu, by design point.
+  std::vector<std::string> metrics;
+  std::map<double, std::map<std::string, std::vector<double>>> values;
+  std::map<double, int> members;
+  {
+    auto v = c.prepare("SELECT * FROM v_mu");
+    for (int col = 0; col < v.columns(); ++col) {
+      const std::string n = v.column_name(col);
+      if (n != "idx" && n != "job" && n != "status" && n != "contact_friction_mu" &&
+          n != "solver_perturbation" && n != "stale_metrics")
+        metrics.push_back(n);
+    }
+    while (v.step()) {
+      const double mu = v.real(3);
+      ++members[mu];
+      for (int col = 0; col < v.columns(); ++col)
+        if (!v.is_null(col)) values[mu][v.column_name(col)].push_back(v.real(col));
+    }
+  }
+  ASSERT_EQ(members.size(), 2u);
+  ASSERT_GT(metrics.size(), 20u);
+  // t(0.975, 2) in closed form: (2p - 1) / sqrt(2 p (1 - p)).
+  const double t = 0.95 / std::sqrt(2 * 0.975 * 0.025);
+  auto s = c.prepare("SELECT * FROM s_mu ORDER BY contact_friction_mu");
+  std::map<std::string, int> col;
+  for (int i = 0; i < s.columns(); ++i) col[s.column_name(i)] = i;
+  int rows = 0, compared = 0;
+  while (s.step()) {
+    const double mu = s.real(col.at("contact_friction_mu"));
+    ASSERT_EQ(s.integer(col.at("members")), 3);
+    EXPECT_EQ(s.integer(col.at("done")), 3);
+    EXPECT_EQ(s.integer(col.at("diverged")), 0);
+    for (const auto& m : metrics) {
+      const std::vector<double>& x = values[mu][m];
+      EXPECT_EQ(s.integer(col.at(m + "_n")), static_cast<long long>(x.size())) << m;
+      if (x.size() != 3) continue;
+      double mean = (x[0] + x[1] + x[2]) / 3, squares = 0;
+      for (double v : x) squares += (v - mean) * (v - mean);
+      const double sd = std::sqrt(squares / 2);
+      auto close = [](double a, double b) { return a == b || std::fabs(a - b) <= 1e-12 * std::fabs(b); };
+      EXPECT_TRUE(close(s.real(col.at(m + "_mean")), mean)) << m << " at mu " << mu;
+      EXPECT_TRUE(close(s.real(col.at(m + "_std")), sd)) << m << " at mu " << mu;
+      EXPECT_EQ(s.real(col.at(m + "_min")), *std::min_element(x.begin(), x.end())) << m;
+      EXPECT_EQ(s.real(col.at(m + "_max")), *std::max_element(x.begin(), x.end())) << m;
+      EXPECT_TRUE(close(s.real(col.at(m + "_ci95")), t * sd / std::sqrt(3.0))) << m;
+      ++compared;
+    }
+    EXPECT_EQ(s.real(col.at("convergence_time_median")), 0.05);
+    EXPECT_EQ(s.real(col.at("converged_share")), 1);
+    ++rows;
+  }
+  EXPECT_EQ(rows, 2);
+  EXPECT_GT(compared, 40);
+  // The members do scatter: the ripple of mu 0.2 has a spread.
+  EXPECT_GT(values[0.2]["torque_out_p2p"].size(), 0u);
+}
+
+TEST_F(EnsembleStudy, ExportStatsWritesTheView) {
+  const auto r = run_cyclo(fmt::format("export --db {} --study mu --stats", db_));
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_EQ(r.out.rfind("contact_friction_mu,members,done,diverged,converged_n,converged_mean,", 0), 0u)
+      << r.out.substr(0, 200);
+  EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 3);
+  const auto none = run_cyclo(fmt::format("export --db {} --study nothing --stats", db_));
+  EXPECT_EQ(none.code, 2);
+}
+
+TEST_F(EnsembleStudy, CompareFindsThePlantedDifference) {
+  const auto r = run_cyclo(fmt::format("compare --db {} --study mu --by contact.friction.mu", db_));
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("DIFFERENT:"), std::string::npos) << r.out;
+  // The efficiency row: significant.
+  const size_t row = r.out.find("contact.friction.mu 0.02 vs 0.2");
+  ASSERT_NE(row, std::string::npos) << r.out;
+  const size_t eff = r.out.find(" efficiency ");
+  ASSERT_NE(eff, std::string::npos) << r.out;
+  EXPECT_NE(r.out.substr(eff, r.out.find('\n', eff) - eff).find("significant"), std::string::npos)
+      << r.out;
+}
+
+TEST_F(EnsembleStudy, CompareFindsNoDifferenceBetweenMembersOfOnePoint) {
+  // Members 0..2 against 3..5 of mu 0.02: the same distribution. With Holm's correction the
+  // chance of any false alarm in this call is at most 5%; the members are fixed, so the
+  // outcome is too.
+  const auto r = run_cyclo(fmt::format("compare --db {} --study mu --study later --all", db_));
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("NO SIGNIFICANT DIFFERENCE: 0 of"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("contact.friction.mu=0.02"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find(" efficiency "), std::string::npos) << r.out;
+}
+
+TEST_F(EnsembleStudy, CompareRefusesWhatItCannotCompare) {
+  EXPECT_EQ(run_cyclo(fmt::format("compare --db {} --study mu", db_)).code, 2);
+  const auto key = run_cyclo(fmt::format("compare --db {} --study mu --by contact.damping", db_));
+  EXPECT_EQ(key.code, 2);
+  EXPECT_NE(key.out.find("does not sweep contact.damping"), std::string::npos) << key.out;
+  EXPECT_EQ(run_cyclo(fmt::format("compare --db {} --study nope --by contact.damping", db_)).code, 2);
 }
 
 }  // namespace
