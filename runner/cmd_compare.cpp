@@ -173,8 +173,10 @@ int run_compare(const CompareArgs& a) {
   const std::string name_a = fmt::format("{}:{}", a.dbs[0], a.studies[0]);
   const std::string name_b =
       two ? fmt::format("{}:{}", a.dbs.back(), a.studies.back()) : std::string("B");
-  std::string out = fmt::format("{:<48}  {:<26}  {:>24}  {:>24}  {:>12}  {:>9}  {}\n", "pair",
-                                "metric", two ? "mean A (±ci95)" : "mean (±ci95)",
+  size_t width = 4;
+  for (const auto& pair : pairs) width = std::max(width, pair.what.size());
+  std::string out = fmt::format("{:<{}}  {:<26}  {:>24}  {:>24}  {:>12}  {:>9}  {}\n", "pair",
+                                width, "metric", two ? "mean A (±ci95)" : "mean (±ci95)",
                                 two ? "mean B (±ci95)" : "mean, next value", "difference", "p",
                                 "verdict");
   long long different = 0, equalities = 0;
@@ -183,7 +185,8 @@ int run_compare(const CompareArgs& a) {
     equalities += t.kind == Test::equality;
     if (!t.different && !a.all) continue;
     out += fmt::format(
-        "{:<48}  {:<26}  {:>24}  {:>24}  {:>12.4g}  {:>9}  {}\n", pairs[t.pair].what, t.metric,
+        "{:<{}}  {:<26}  {:>24}  {:>24}  {:>12.4g}  {:>9}  {}\n", pairs[t.pair].what, width,
+        t.metric,
         mean_text(t.a), mean_text(t.b), t.b.mean - t.a.mean,
         t.kind == Test::welch ? fmt::format("{:.2g}", t.p) : "=",
         t.different ? (t.kind == Test::welch ? "significant" : "differs")

@@ -14,6 +14,8 @@
 #include "db/sqlite.h"
 #include "runner/case_file.h"
 #include "runner/commands.h"
+#include "runner/ensemble.h"
+#include "runner/equivalence.h"
 #include "runner/errors.h"
 #include "runner/job.h"
 #include "runner/output_file.h"
@@ -31,11 +33,14 @@ struct ReproArgs {
   double rtol = 0, atol = 0;
   int threads = 0;
   bool update = false;
+  bool statistical = false;
 };
 
 // Runs the golden file's study (resuming in `db_path` when given, else in a temporary
-// database) and returns its outcomes.
-Outcomes run_golden_study(const std::string& study_file, const std::string& db_path, int threads) {
+// database) and returns its outcomes, and in `points` the statistics of its design points
+// when it has members.
+Outcomes run_golden_study(const std::string& study_file, const std::string& db_path, int threads,
+                          std::vector<PointStatistics>& points) {
   std::string path = db_path;
   std::filesystem::path tmp;
   if (path.empty()) {
@@ -54,6 +59,7 @@ Outcomes run_golden_study(const std::string& study_file, const std::string& db_p
     const RunSummary r = run_study(s, db, o, stop);
     if (r.storage_error) throw InputError(*r.storage_error);
     now = db.outcomes(s.name);
+    if (s.ensemble.members > 0) points = point_statistics(read_ensembles(db, s.name));
   }
   std::error_code ec;
   if (!tmp.empty()) std::filesystem::remove_all(tmp, ec);  // a leftover in /tmp is harmless
@@ -86,20 +92,29 @@ CLI::Validator number_check(const char* expected, Ok ok) {
 
 int run_repro(const ReproArgs& a) {
   const int threads = a.threads > 0 ? a.threads : omp_get_num_procs();
-  const Tolerances tol = load_tolerances(a.tolerances, {a.rtol, a.atol});
+  const Tolerances tol = load_tolerances(a.tolerances, {a.rtol, a.atol, std::nullopt});
   Outcomes stored, now;
   try {
     if (!a.golden.empty()) {
       std::string study_file;
-      stored = parse_golden(read_file(a.golden), a.golden, &study_file);
+      std::vector<PointStatistics> stored_points, points;
+      stored = parse_golden(read_file(a.golden), a.golden, &study_file, &stored_points);
       if (stored.empty() && !a.update) throw InputError(a.golden + ": no jobs to compare with");
+      if (a.statistical && stored_points.empty())
+        throw InputError(a.golden + ": no ensemble statistics to compare with (its study has no "
+                                    "ensemble: {members: M}, or the file is older: --update it)");
       const auto dir = std::filesystem::path(a.golden).parent_path();
-      now = run_golden_study((dir / study_file).lexically_normal().string(), a.db, threads);
+      now = run_golden_study((dir / study_file).lexically_normal().string(), a.db, threads, points);
+      if (a.statistical) {
+        bool equivalent = false;
+        fmt::print("{}", equivalence_report(stored_points, points, tol, &equivalent));
+        return equivalent ? kExitOk : kExitDrift;
+      }
       if (a.update) {
         fmt::print("{}", report(compare(stored, now, {}), stored.size(), {}));
         for (const auto& [id, j] : now)
           if (!stored.count(id)) fmt::print("new job {} (index {})\n", id.substr(0, 16), j.index);
-        write_output(a.golden, golden_text(now, study_file));
+        write_output(a.golden, golden_text(now, study_file, points));
         fmt::print("updated {} ({} jobs)\n", a.golden, now.size());
         return kExitOk;
       }
@@ -163,13 +178,23 @@ void setup_repro(CLI::App& sub, Action& action) {
       ->type_name("OLD")
       ->check(database_name());
   sub.add_option("--golden", a->golden, "Run the study named in this golden file and compare with it");
-  sub.add_flag("--update", a->update, "With --golden: rewrite the golden file from the fresh run, printing what changed");
+  auto* update = sub.add_flag("--update", a->update,
+                              "With --golden: rewrite the golden file from the fresh run, "
+                              "printing what changed");
+  sub.add_flag("--statistical", a->statistical,
+               "With --golden: pass when the fresh run's ensembles are equivalent to the golden "
+               "file's (for builds that cannot agree in bits)")
+      ->excludes(update);
   sub.add_option("-j,--jobs", a->threads, "Simulations at a time (default: the number of cores)")
       ->check(integer_in(1, 1024));
   sub.footer(
       "Re-runs stored jobs from their stored resolved cases (not today's YAML) and compares every\n"
       "metric and the series hash; by default they must be bit-identical (MODEL.md §9). Status,\n"
       "counts and flags (converged, steps, rejected_steps) always compare exactly; NULL equals NULL.\n"
+      "With --statistical the golden study's ensembles are compared instead: every metric's\n"
+      "90% Welch interval of the difference of the means must lie within +-margin (two\n"
+      "one-sided tests at alpha 0.05; margin from --tolerances METRIC: {margin: M}, default 5\n"
+      "standard deviations of the golden members + 1e-9 of the mean).\n"
       "Exit 0 when everything matches, 1 on drift, 2 on bad input.");
   sub.callback([&action, a] { action = [a] { return run_repro(*a); }; });
 }

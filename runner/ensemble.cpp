@@ -27,12 +27,13 @@ EnsembleTable read_ensembles(ResultsDb& db, const std::string& study) {
   }
   auto q = db.connection().prepare(
       fmt::format("SELECT * FROM {} ORDER BY idx", sql::quote_identifier(study_view_name(study))));
-  int status = -1;
+  int status = -1, job = -1;
   std::vector<int> key_col(t.keys.size(), -1);
   std::vector<int> metric_col;
   for (int c = 0; c < q.columns(); ++c) {
     const std::string name = q.column_name(c);
     if (name == "status") status = c;
+    if (name == "job") job = c;
     if (auto it = key_of_column.find(name); it != key_of_column.end()) {
       key_col[static_cast<size_t>(std::find(t.keys.begin(), t.keys.end(), it->second) -
                                   t.keys.begin())] = c;
@@ -54,7 +55,7 @@ EnsembleTable read_ensembles(ResultsDb& db, const std::string& study) {
       values.push_back(std::move(v));
     }
     auto [it, added] = index.emplace(texts, t.points.size());
-    if (added) t.points.push_back({std::move(values), 0, 0, 0, {}});
+    if (added) t.points.push_back({std::move(values), q.text(job), 0, 0, 0, {}});
     DesignPoint& p = t.points[it->second];
     ++p.members;
     const std::string s = q.text(status);

@@ -26,7 +26,8 @@ struct PointValue {
 };
 
 struct DesignPoint {
-  std::vector<PointValue> values;  // of Ensemble::keys
+  std::vector<PointValue> values;  // of EnsembleTable::keys
+  std::string first_job;           // the job id of its first member
   long long members = 0, done = 0, diverged = 0;
   // Each metric's values of the members that have one (NULLs, e.g. of diverged members,
   // are left out and counted by members - size()).

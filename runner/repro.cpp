@@ -43,7 +43,8 @@ Tolerances load_tolerances(const std::string& path, Tolerance all) {
   };
   try {
     const YAML::Node root = load_yaml(text);
-    if (!root.IsMap()) throw InputError(path + ": expected a map METRIC: {rtol: X, atol: Y}");
+    if (!root.IsMap())
+      throw InputError(path + ": expected a map METRIC: {rtol: X, atol: Y, margin: M}");
     const auto names = metric_names();
     for (const auto& item : root) {
       const std::string name = item.first.Scalar();
@@ -54,12 +55,14 @@ Tolerances load_tolerances(const std::string& path, Tolerance all) {
         throw InputError(fmt::format("{}: {}: a count or flag, always compared exactly: remove it",
                                      at(item.first), name));
       if (!item.second.IsMap())
-        throw InputError(fmt::format("{}: {}: expected a map {{rtol: X, atol: Y}}", at(item.second), name));
+        throw InputError(fmt::format("{}: {}: expected a map {{rtol: X, atol: Y, margin: M}}",
+                                     at(item.second), name));
       Tolerance tol;
       for (const auto& field : item.second) {
         const std::string k = field.first.Scalar();
-        if (k != "rtol" && k != "atol")
-          throw InputError(fmt::format("{}: {}.{}: unknown key, expected rtol or atol", at(field.first), name, k));
+        if (k != "rtol" && k != "atol" && k != "margin")
+          throw InputError(fmt::format("{}: {}.{}: unknown key, expected rtol, atol or margin",
+                                       at(field.first), name, k));
         const std::string& v = field.second.Scalar();
         double x = 0;
         const auto r = std::from_chars(v.data(), v.data() + v.size(), x);
@@ -67,7 +70,10 @@ Tolerances load_tolerances(const std::string& path, Tolerance all) {
             !std::isfinite(x) || x < 0)
           throw InputError(fmt::format("{}: {}.{}: expected a finite number >= 0, got '{}'",
                                        at(field.second), name, k, v));
-        (k == "rtol" ? tol.rtol : tol.atol) = x;
+        if (k == "margin")
+          tol.margin = x;
+        else
+          (k == "rtol" ? tol.rtol : tol.atol) = x;
       }
       t.metric[name] = tol;
     }
@@ -212,7 +218,8 @@ Outcomes rerun(const Outcomes& jobs, int threads) {
   return out;
 }
 
-std::string golden_text(const Outcomes& jobs, const std::string& study_file) {
+std::string golden_text(const Outcomes& jobs, const std::string& study_file,
+                        const std::vector<PointStatistics>& points) {
   std::vector<std::pair<long long, const std::string*>> order;
   for (const auto& [id, j] : jobs) order.emplace_back(j.index, &id);
   std::sort(order.begin(), order.end());
@@ -237,10 +244,19 @@ std::string golden_text(const Outcomes& jobs, const std::string& study_file) {
       out += fmt::format("{},{},{},{}\n", *id, index, quantity, show(value));
     }
   }
+  for (size_t k = 0; k < points.size(); ++k) {
+    out += fmt::format("ensemble,{},first_job,{}\n", k, points[k].first_job);
+    out += fmt::format("ensemble,{},members,{}\n", k, points[k].members);
+    auto value = [](double x) { return show(std::isnan(x) ? std::nullopt : std::optional(x)); };
+    for (const auto& [name, s] : points[k].metrics)
+      out += fmt::format("ensemble,{0},{1}.n,{2}\nensemble,{0},{1}.mean,{3}\nensemble,{0},{1}.std,{4}\n",
+                         k, name, s.n, value(s.mean), value(s.std));
+  }
   return out;
 }
 
-Outcomes parse_golden(const std::string& text, const std::string& path, std::string* study_file) {
+Outcomes parse_golden(const std::string& text, const std::string& path, std::string* study_file,
+                      std::vector<PointStatistics>* points) {
   Outcomes out;
   std::istringstream in(text);
   int line_no = 0;
@@ -260,6 +276,14 @@ Outcomes parse_golden(const std::string& text, const std::string& path, std::str
     std::vector<std::string> f;
     std::stringstream ss(line);
     for (std::string cell; std::getline(ss, cell, ',');) f.push_back(cell);
+    if (f.size() == 4 && f[0] == "ensemble") {
+      if (points && !read_point_statistics(f[1], f[2], f[3], *points))
+        throw InputError(fmt::format("{}:{}: expected ensemble,POINT,QUANTITY,VALUE (POINT a "
+                                     "design point's number in order, QUANTITY first_job, "
+                                     "members or METRIC.n|mean|std)",
+                                     path, line_no));
+      continue;
+    }
     if (f.size() != 4 || f[0].size() != 64)
       throw InputError(fmt::format("{}:{}: expected job,index,quantity,value", path, line_no));
     long long index = -1;

@@ -10,18 +10,20 @@
 #include <vector>
 
 #include "db/results.h"
+#include "runner/equivalence.h"
 
 namespace cyclo {
 
 struct Tolerance {
   double rtol = 0.0, atol = 0.0;
+  std::optional<double> margin;  // repro --statistical: the equivalence margin of the means
 };
 struct Tolerances {
   Tolerance all;                            // --rtol/--atol
   std::map<std::string, Tolerance> metric;  // --tolerances FILE, per metric
   const Tolerance& of(const std::string& name) const;
 };
-// Reads a YAML map METRIC: {rtol: X, atol: Y}; InputError on bad input.
+// Reads a YAML map METRIC: {rtol: X, atol: Y, margin: M}; InputError on bad input.
 Tolerances load_tolerances(const std::string& path, Tolerance all);
 
 struct Difference {
@@ -59,9 +61,13 @@ Outcomes sample(const Outcomes& all, long long k, unsigned long long seed);
 // `run`, without claims: nothing is written anywhere).
 Outcomes rerun(const Outcomes& jobs, int threads);
 
-// The golden file: CSV text, one row per job and quantity, so a change shows in a diff.
-std::string golden_text(const Outcomes& jobs, const std::string& study_file);
-Outcomes parse_golden(const std::string& text, const std::string& path, std::string* study_file);
+// The golden file: CSV text, one row per job and quantity, so a change shows in a diff;
+// for a study with members also rows "ensemble,POINT,QUANTITY,VALUE" per design point (its
+// first member's job id, and each metric's member count, mean and standard deviation).
+std::string golden_text(const Outcomes& jobs, const std::string& study_file,
+                        const std::vector<PointStatistics>& points = {});
+Outcomes parse_golden(const std::string& text, const std::string& path, std::string* study_file,
+                      std::vector<PointStatistics>* points = nullptr);
 
 // The report: a table of differences, what was skipped, and a one-line verdict.
 std::string report(const Comparison& c, size_t jobs, const Tolerances& tol);

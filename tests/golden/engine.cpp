@@ -78,6 +78,7 @@ std::vector<std::pair<std::pair<std::string, std::string>, std::string>> read_go
     for (std::string cell; std::getline(ss, cell, ',');) f.push_back(cell);
     if (f.size() != 4)
       throw std::runtime_error(path + ": expected job,index,quantity,value, got " + line);
+    if (f[0] == "ensemble") continue;  // statistics of the members (repro --statistical)
     // series_sha256: the name of series_fingerprint before its method was named.
     rows.push_back({{f[0], f[2] == "series_sha256" ? "series_fingerprint" : f[2]}, f[3]});
   }
