@@ -48,6 +48,11 @@ set_tests_properties(report PROPERTIES TIMEOUT 300 LABELS python
 # The nightly study against its golden file: cross-machine reproducibility (MODEL.md §9).
 add_test(NAME nightly_golden COMMAND cyclo repro --golden ${PROJECT_SOURCE_DIR}/studies/nightly/golden.csv)
 set_tests_properties(nightly_golden PROPERTIES TIMEOUT 600 LABELS slow)
+# ... and the same run judged by its ensembles' statistics (what another compiler or
+# architecture must pass): a build passes against its own golden file.
+add_test(NAME nightly_golden_statistical
+         COMMAND cyclo repro --golden ${PROJECT_SOURCE_DIR}/studies/nightly/golden.csv --statistical)
+set_tests_properties(nightly_golden_statistical PROPERTIES TIMEOUT 600 LABELS slow)
 
 # The same bits from other compilers and architectures (tests/golden/check.sh): the engine
 # alone against the golden file here (what the aarch64 check runs, so a difference there is

@@ -312,5 +312,41 @@ TEST_F(EnsembleStudy, CompareRefusesWhatItCannotCompare) {
   EXPECT_EQ(run_cyclo(fmt::format("compare --db {} --study nope --by contact.damping", db_)).code, 2);
 }
 
+// repro --golden --statistical against a golden file of the study mu: a build passes
+// against its own file, fails when one mean is moved by 10 standard deviations, and passes
+// that again with a margin in the tolerances file.
+TEST_F(EnsembleStudy, StatisticalReproPassesItsOwnGoldenFileAndFailsAShiftedMean) {
+  const std::string golden = dir_->file("golden.csv");
+  std::ofstream(golden) << "# study: mu.yaml\njob,index,quantity,value\n";
+  ASSERT_EQ(run_cyclo(fmt::format("repro --golden {} --update -j 2", golden)).code, 0);
+  std::string text = test::read_text(golden);
+  ASSERT_NE(text.find("ensemble,1,efficiency.mean,"), std::string::npos) << text.substr(0, 500);
+  const auto same = run_cyclo(fmt::format("repro --golden {} --statistical -j 2", golden));
+  EXPECT_EQ(same.code, 0) << same.out;
+  EXPECT_NE(same.out.find("repro --statistical: EQUIVALENT"), std::string::npos) << same.out;
+
+  // Point 1 (mu 0.2): its efficiency mean 10 standard deviations higher.
+  auto value_of = [&](const std::string& quantity) {
+    const std::string row = "ensemble,1," + quantity + ",";
+    const size_t at = text.find(row) + row.size();
+    return std::make_pair(at, text.substr(at, text.find('\n', at) - at));
+  };
+  const double std_dev = std::stod(value_of("efficiency.std").second);
+  const auto [at, mean] = value_of("efficiency.mean");
+  ASSERT_GT(std_dev, 0);
+  text.replace(at, mean.size(), fmt::format("{}", std::stod(mean) + 10 * std_dev));
+  std::ofstream(golden) << text;
+  const auto moved = run_cyclo(fmt::format("repro --golden {} --statistical -j 2", golden));
+  EXPECT_EQ(moved.code, 1) << moved.out;
+  EXPECT_NE(moved.out.find("NOT EQUIVALENT — 1 of"), std::string::npos) << moved.out;
+  EXPECT_NE(moved.out.find(" efficiency "), std::string::npos) << moved.out;
+
+  const std::string margins = dir_->file("margins.yaml");
+  std::ofstream(margins) << "efficiency: {margin: 0.01}\n";
+  const auto wider = run_cyclo(
+      fmt::format("repro --golden {} --statistical --tolerances {} -j 2", golden, margins));
+  EXPECT_EQ(wider.code, 0) << wider.out;
+}
+
 }  // namespace
 }  // namespace cyclo

@@ -538,19 +538,22 @@ TEST(JobIdentity, IdsOfCycloZeroOneStay) {
   std::ifstream ids(src / "tests/fixtures/schema1/job_ids.txt");
   for (std::string line; std::getline(ids, line);) stored.insert(line);
   EXPECT_EQ(fixture, stored);
-  // The nightly study: by index, but for the jobs whose meaning changed.
+  // The nightly study: by index, but for the jobs whose meaning changed. Its ensemble made
+  // 0.1.0's job i the first member (solver.perturbation 0) of design point i: job i M.
   const std::map<long long, std::string> changed_meaning = {};
-  const auto now = ids_of(load_study((src / "studies/nightly/nightly.yaml").string()));
+  const Study nightly_study = load_study((src / "studies/nightly/nightly.yaml").string());
+  const long long members = nightly_study.members();
+  const auto now = ids_of(nightly_study);
   std::ifstream nightly(src / "tests/fixtures/nightly_job_ids.csv");
   int compared = 0;
   for (std::string line; std::getline(nightly, line);) {
     const long long index = std::stoll(line.substr(0, line.find(',')));
     const std::string id = line.substr(line.find(',') + 1);
-    ASSERT_TRUE(now.count(index)) << index;
+    ASSERT_TRUE(now.count(index * members)) << index;
     if (changed_meaning.count(index))
-      EXPECT_NE(now.at(index), id) << index << ": " << changed_meaning.at(index);
+      EXPECT_NE(now.at(index * members), id) << index << ": " << changed_meaning.at(index);
     else
-      EXPECT_EQ(now.at(index), id) << "nightly job " << index;
+      EXPECT_EQ(now.at(index * members), id) << "nightly job " << index;
     ++compared;
   }
   EXPECT_EQ(compared, 17);

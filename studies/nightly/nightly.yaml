@@ -1,7 +1,10 @@
 # The nightly reproducibility reference: short runs that together touch every
 # discretization, curvature method, contact law, stiffness model, contact search and
 # integrator.
-# Its metrics and series hashes are kept in golden.csv (cyclo repro --golden).
+# Its metrics and series hashes are kept in golden.csv (cyclo repro --golden), and so are
+# the statistics of each design point's 3 members (wheel 1 starting 0, 1 and 2 ulps off,
+# MODEL.md §10), for builds that cannot agree in bits (cyclo repro --golden --statistical).
+# The members triple the cost: 54 jobs, about 30 s on 2 cores instead of 10.
 study: nightly
 description: Nightly reference set — each discretization, curvature, contact law and integrator
 case: ../cases/paper.yaml
@@ -26,3 +29,4 @@ sweep:
       - {solver.integrator: dopri5, solver.rtol: 1.0e-5, solver.atol: 1.0e-8, solver.dt_max: 2.0e-5}
       - {solver.dt: 2.0e-5, solver.t_end: 0.05}
       - {contact.search: exact}
+ensemble: {members: 3}
