@@ -631,6 +631,47 @@ def test_real_database():
                                out("real_spectrum_fp.png")), 400)
 
 
+def test_real_ensemble_sweep():
+    """A study with members: the sweep draws each design point's mean over its members with
+    the band mean +- ci95 and, with --whiskers, the members' min and max, all as the
+    members' own values give them (numpy here, from v_<study>)."""
+    study = os.path.join(TMP, "ens.yaml")
+    with open(study, "w") as f:
+        f.write(f"study: ens\ncase: {os.path.join(ROOT, 'studies/cases/paper.yaml')}\n"
+                "set: {solver.t_end: 0.01, profile.points: 400, metrics.window: [0.005, 0.01]}\n"
+                "sweep:\n  - grid: {contact.damping: [200, 300]}\nensemble: {members: 3}\n")
+    db = out("ens.db")
+    r = run_cyclo("run", study, "--db", db, "-j", "2", timeout=600)
+    if r.returncode != 0:
+        raise Skip(f"cyclo run failed ({r.returncode}): {r.stderr.strip()[-200:]}")
+    rows = sqlite3.connect(db).execute(
+        "SELECT contact_damping, torque_out_p2p FROM v_ens WHERE status = 'done'").fetchall()
+    members = {c: np.array([v for d, v in rows if d == c]) for c in (200, 300)}
+    assert all(len(x) == 3 for x in members.values()), members
+    t975 = 4.302652729749464  # Student's t, 97.5%, 2 degrees of freedom
+    fig = drawn("sweep", "--db", db, "--study", "ens", "--x", "contact.damping", "--y",
+                "torque_out_p2p", "--whiskers", "-o", out("ens_sweep.png"))
+    ax = fig.axes[0]
+    line = [ln for ln in ax.get_lines() if ln.get_marker() == "o"]  # not the caps
+    assert len(line) == 1, "one line of the means"
+    assert list(line[0].get_xdata()) == [200, 300]
+    assert np.allclose(line[0].get_ydata(), [members[c].mean() for c in (200, 300)],
+                       rtol=1e-12, atol=0)
+    band = ax.collections[0].get_paths()[0].vertices
+    for c, x in members.items():
+        ci = t975 * x.std(ddof=1) / np.sqrt(3)
+        ys = band[np.isclose(band[:, 0], c), 1]
+        assert np.isclose(ys.min(), x.mean() - ci) and np.isclose(ys.max(), x.mean() + ci), \
+            (c, ys, x)
+    whiskers = [seg for coll in ax.collections[1:] for seg in coll.get_segments()
+                if len(seg) == 2 and seg[0][0] == seg[1][0]]
+    for c, x in members.items():
+        ends = [sorted((seg[0][1], seg[1][1])) for seg in whiskers if seg[0][0] == c]
+        assert any(np.allclose(e, [x.min(), x.max()]) for e in ends), (c, ends, x)
+    check_png(["sweep", "--db", db, "--study", "ens", "--x", "contact.damping", "--y",
+               "efficiency"], "ens_sweep_plain.png")
+
+
 def _check_point_passing(fig, points):
     """The point-passing line of a real run: N f_in / 15, f_in from the drawn mesh line."""
     lines = fig.axes[0].get_lines()

@@ -37,7 +37,10 @@ on x (--where KEY=none picks it). Diverged jobs are crosses (x), failed ones plu
 (+), at their metric value, or at the bottom edge when it is undefined; --omit-failed
 leaves them out with a note. The x axis is logarithmic when the values are positive and
 span more than 1.5 decades (--logx / --no-logx to force); --xlim and --ylim LO,HI fix the
-ranges (--ylim -1,2 works: a negative LO is not taken for an option).""",
+ranges (--ylim -1,2 works: a negative LO is not taken for an option). In a study with
+members (ensemble: {members: M}) each point is a design point's mean over its members, with
+the band of its 95% confidence interval (the view s_STUDY); --whiskers adds the members'
+min and max.""",
     "heatmap": """\
 example:
   tools/plot heatmap --db results.db --study grid --x profile.points --y contact.damping --z torque_out_p2p -o grid.png
@@ -149,6 +152,8 @@ def build_parser():
     p.add_argument("--logy", action="store_true", help="logarithmic y axis")
     p.add_argument("--omit-failed", action="store_true",
                    help="leave out diverged and failed jobs (a note counts them)")
+    p.add_argument("--whiskers", action="store_true",
+                   help="a study with members (ensemble:): also the members' min and max")
     p.set_defaults(func=lambda a: _kind("study_plots").sweep(a))
 
     p = _subparser(sub, "heatmap", "a metric over two swept parameters")

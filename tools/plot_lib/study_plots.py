@@ -5,10 +5,11 @@ from matplotlib.colors import LogNorm
 from matplotlib.lines import Line2D
 
 from . import draw
-from .labels import metric_label, parameter_label, parameter_value, value_text
-from .source import Database, PlotError
+from .labels import metric_label, parameter_column, parameter_label, parameter_value, value_text
+from .source import Database, PlotError, StudyJob
 
 BAD_MARKERS = {"diverged": "x", "failed": "+"}
+PERTURBATION = "solver.perturbation"  # the member index of an ensemble
 
 
 def _is_number(v):
@@ -101,6 +102,8 @@ def sweep(args):
         raise PlotError("--by must name another parameter than --x")
     if len(set(bykeys)) < len(bykeys):
         raise PlotError(f"--by {args.by}: expected two different keys")
+    if PERTURBATION in study.swept and PERTURBATION not in resolved:
+        return _ensemble_sweep(args, study, xkey, bykeys, metric, jobs, notes)
     jobs, more = _split_bad(jobs, args.omit_failed)
     notes += more
     xaxis = Axis([j.params.get(xkey) for j in jobs])
@@ -116,6 +119,63 @@ def sweep(args):
     if notes:
         draw.add_note(fig, "; ".join(dict.fromkeys(notes)))
     draw.save(fig, args)
+
+
+def _ensemble_sweep(args, study, xkey, bykeys, metric, jobs, notes):
+    """The sweep of a study with members: per design point the mean over its members with
+    the band of its 95% confidence interval, and with --whiskers the members' min and max,
+    from the statistics view s_<study>; the design points are those of the jobs --where
+    kept."""
+    keys = [k for k in study.swept if k != PERTURBATION]
+    con = Database(args.db).con
+    cols = ", ".join(quote(parameter_column(k)) for k in keys)
+    stats = [quote(f"{metric}_{s}") for s in ("mean", "ci95", "min", "max")]
+    rows = con.execute(f"SELECT {cols}, members, diverged, {', '.join(stats)} FROM "
+                       f"{quote('s_' + study.name)}").fetchall()
+    wanted = {tuple(j.params.get(k) for k in keys) for j in jobs}
+    points = [StudyJob(i, "", "done", dict(zip(keys, r[:len(keys)])), r[len(keys):])
+              for i, r in enumerate(rows) if tuple(r[:len(keys)]) in wanted]
+    points = [p for p in points if p.value[2] is not None]  # a mean: some member has a value
+    if not points:
+        raise PlotError(f"study '{study.name}': metric {metric} is undefined (NULL) in every "
+                        "member")
+    xaxis = Axis([p.params.get(xkey) for p in points])
+    groups, order = group_by(points, bykeys)
+    names = draw.parse_labels(args.labels, len(order), "one per line") if args.labels else None
+    fig, axes = draw.new_figure(args, note_band=True)
+    ax = axes[0][0]
+    for i, (value, color) in enumerate(zip(order, draw.colors(len(groups)))):
+        label = names[i] if names else ", ".join(
+            parameter_value(k, v) for k, v in zip(bykeys, value)) or None
+        group = groups[value]
+        x = np.array([xaxis.position(p.params.get(xkey)) for p in group], dtype=float)
+        if len(set(x)) < len(x):
+            raise PlotError(f"study '{study.name}': several design points at one {xkey} "
+                            "(another swept key varies): name it with --by or fix it with "
+                            "--where")
+        o = np.argsort(x)
+        x = x[o]
+        mean, ci, lo, hi = (np.array([np.nan if p.value[k] is None else p.value[k]
+                                      for p in group], dtype=float)[o] for k in (2, 3, 4, 5))
+        ax.plot(x, mean, "o-", color=color, ms=4, lw=1.2, label=label)
+        ax.fill_between(x, mean - ci, mean + ci, color=color, alpha=0.22, lw=0)
+        if args.whiskers:
+            ax.errorbar(x, mean, yerr=[mean - lo, hi - mean], fmt="none", ecolor=color,
+                        capsize=3, lw=0.8)
+        if np.isnan(ci).any():
+            notes.append("no band where a design point has fewer than two members with a value")
+    finish_sweep(ax, args, study, xkey, metric, xaxis, groups, bykeys)
+    ax.set_ylabel(metric_label(metric) + ", mean")
+    members = sum(p.value[0] for p in points)
+    diverged = sum(p.value[1] or 0 for p in points)
+    notes.append(f"band: 95% confidence interval of the mean ({members} members, {diverged} "
+                 f"diverged; s_{study.name})" + ("; whiskers: min, max" if args.whiskers else ""))
+    draw.add_note(fig, "; ".join(dict.fromkeys(notes)))
+    draw.save(fig, args)
+
+
+def quote(name):
+    return '"' + name.replace('"', '""') + '"'
 
 
 def group_by(jobs, keys):
