@@ -56,8 +56,8 @@ Summary summarize(std::span<const double> x) {
     return s;
   }
   s.std = std::sqrt(squares / static_cast<double>(s.n - 1));
-  s.ci95 = t_quantile(0.975, static_cast<double>(s.n - 1)) * s.std /
-           std::sqrt(static_cast<double>(s.n));
+  s.ci95 =
+      t_quantile(0.975, static_cast<double>(s.n - 1)) * s.std / std::sqrt(static_cast<double>(s.n));
   return s;
 }
 
@@ -86,8 +86,8 @@ double log_gamma(double x) {
 double incomplete_beta(double a, double b, double x) {
   if (x <= 0) return 0;
   if (x >= 1) return 1;
-  const double front = dm::exp(log_gamma(a + b) - log_gamma(a) - log_gamma(b) + a * dm::log(x) +
-                               b * dm::log(1 - x));
+  const double front =
+      dm::exp(log_gamma(a + b) - log_gamma(a) - log_gamma(b) + a * dm::log(x) + b * dm::log(1 - x));
   if (x < (a + 1) / (a + b + 2)) return front * beta_fraction(a, b, x) / a;
   return 1 - front * beta_fraction(b, a, 1 - x) / b;
 }

@@ -26,7 +26,9 @@ std::string column_of(const std::string& key) {
   return c;
 }
 
-std::string q(const std::string& name) { return sql::quote_identifier(name); }
+std::string q(const std::string& name) {
+  return sql::quote_identifier(name);
+}
 
 // The p-quantile of x among the rows of a design point whose ranks (0-based, NULLs last) are
 // in `rank` and whose count of values is in `n`.
@@ -57,7 +59,9 @@ void ensure_student_t(sql::Connection& db) {
 
 }  // namespace
 
-std::string statistics_view_name(const std::string& study) { return "s_" + study; }
+std::string statistics_view_name(const std::string& study) {
+  return "s_" + study;
+}
 
 std::string statistics_view_sql(const std::string& study, const std::vector<std::string>& swept,
                                 const std::vector<std::string>& metrics) {
@@ -92,8 +96,7 @@ std::string statistics_view_sql(const std::string& study, const std::vector<std:
         ",\n    row_number() OVER ({} ORDER BY convergence_time NULLS LAST) - 1 AS ct_rank, "
         "count(convergence_time) OVER w AS ct_n",
         partition);
-    const char* names[] = {"convergence_time_q1", "convergence_time_median",
-                           "convergence_time_q3"};
+    const char* names[] = {"convergence_time_q1", "convergence_time_median", "convergence_time_q3"};
     const double ps[] = {0.25, 0.5, 0.75};
     for (int i = 0; i < 3; ++i) {
       groups += fmt::format(",\n    {} AS {}",

@@ -43,7 +43,7 @@ struct Test {
   std::string metric;
   stats::Summary a, b;
   enum Kind { welch, equality } kind;
-  double p = 1;           // welch
+  double p = 1;            // welch
   bool different = false;  // after Holm (welch) or by equality
 };
 
@@ -66,10 +66,10 @@ EnsembleTable read(const std::string& path, const std::string& study) {
 std::vector<Pair> pairs_by(const EnsembleTable& t, const std::string& by, const std::string& db) {
   const auto it = std::find(t.keys.begin(), t.keys.end(), by);
   if (it == t.keys.end())
-    throw InputError(fmt::format("{}: study '{}' does not sweep {} (its design points differ "
-                                 "in: {})",
-                                 db, t.study, by,
-                                 t.keys.empty() ? "nothing" : fmt::format("{}", fmt::join(t.keys, ", "))));
+    throw InputError(fmt::format(
+        "{}: study '{}' does not sweep {} (its design points differ "
+        "in: {})",
+        db, t.study, by, t.keys.empty() ? "nothing" : fmt::format("{}", fmt::join(t.keys, ", "))));
   const size_t k = static_cast<size_t>(it - t.keys.begin());
   std::map<std::vector<std::string>, std::vector<const DesignPoint*>> groups;
   std::vector<std::vector<std::string>> order;
@@ -90,9 +90,9 @@ std::vector<Pair> pairs_by(const EnsembleTable& t, const std::string& by, const 
     for (size_t i = 0, r = 0; i < t.keys.size(); ++i)
       if (i != k) others += fmt::format(", {}={}", t.keys[i], rest[r++]);
     for (size_t i = 0; i + 1 < g.size(); ++i)
-      out.push_back({fmt::format("{} {} vs {}{}", by, g[i]->values[k].text,
-                                 g[i + 1]->values[k].text, others),
-                     g[i], g[i + 1]});
+      out.push_back(
+          {fmt::format("{} {} vs {}{}", by, g[i]->values[k].text, g[i + 1]->values[k].text, others),
+           g[i], g[i + 1]});
   }
   return out;
 }
@@ -118,15 +118,18 @@ std::string mean_text(const stats::Summary& s) {
 
 int run_compare(const CompareArgs& a) {
   if (a.dbs.size() > 2 || a.studies.size() > 2 || a.studies.size() < 1)
-    throw InputError("give --db A.db --study S --by KEY, or two studies: --db A.db --study S "
-                     "[--db B.db] [--study T]");
+    throw InputError(
+        "give --db A.db --study S --by KEY, or two studies: --db A.db --study S "
+        "[--db B.db] [--study T]");
   const bool two = a.dbs.size() == 2 || a.studies.size() == 2;
   if (two && !a.by.empty())
-    throw InputError("--by compares design points within one study; between two studies the "
-                     "same design points are compared (leave out --by)");
+    throw InputError(
+        "--by compares design points within one study; between two studies the "
+        "same design points are compared (leave out --by)");
   if (!two && a.by.empty())
-    throw InputError("give --by KEY (compare adjacent values of KEY within the study), or a "
-                     "second --db or --study");
+    throw InputError(
+        "give --by KEY (compare adjacent values of KEY within the study), or a "
+        "second --db or --study");
   const EnsembleTable first = read(a.dbs[0], a.studies[0]);
   EnsembleTable second;
   std::vector<Pair> pairs;
@@ -175,32 +178,30 @@ int run_compare(const CompareArgs& a) {
       two ? fmt::format("{}:{}", a.dbs.back(), a.studies.back()) : std::string("B");
   size_t width = 4;
   for (const auto& pair : pairs) width = std::max(width, pair.what.size());
-  std::string out = fmt::format("{:<{}}  {:<26}  {:>24}  {:>24}  {:>12}  {:>9}  {}\n", "pair",
-                                width, "metric", two ? "mean A (±ci95)" : "mean (±ci95)",
-                                two ? "mean B (±ci95)" : "mean, next value", "difference", "p",
-                                "verdict");
+  std::string out =
+      fmt::format("{:<{}}  {:<26}  {:>24}  {:>24}  {:>12}  {:>9}  {}\n", "pair", width, "metric",
+                  two ? "mean A (±ci95)" : "mean (±ci95)",
+                  two ? "mean B (±ci95)" : "mean, next value", "difference", "p", "verdict");
   long long different = 0, equalities = 0;
   for (const auto& t : tests) {
     different += t.different;
     equalities += t.kind == Test::equality;
     if (!t.different && !a.all) continue;
-    out += fmt::format(
-        "{:<{}}  {:<26}  {:>24}  {:>24}  {:>12.4g}  {:>9}  {}\n", pairs[t.pair].what, width,
-        t.metric,
-        mean_text(t.a), mean_text(t.b), t.b.mean - t.a.mean,
-        t.kind == Test::welch ? fmt::format("{:.2g}", t.p) : "=",
-        t.different ? (t.kind == Test::welch ? "significant" : "differs")
-                    : (t.kind == Test::welch ? "-" : "equal"));
+    out += fmt::format("{:<{}}  {:<26}  {:>24}  {:>24}  {:>12.4g}  {:>9}  {}\n", pairs[t.pair].what,
+                       width, t.metric, mean_text(t.a), mean_text(t.b), t.b.mean - t.a.mean,
+                       t.kind == Test::welch ? fmt::format("{:.2g}", t.p) : "=",
+                       t.different ? (t.kind == Test::welch ? "significant" : "differs")
+                                   : (t.kind == Test::welch ? "-" : "equal"));
   }
   fmt::print("{}", out);
   if (two) fmt::print("A = {}, B = {}\n", name_a, name_b);
-  fmt::print("{}: {} of {} metric differences over {} pair{} significant at 95% (Welch's t test, "
-             "Holm's correction over the {} t tests; {} without spread compared for "
-             "equality){}\n",
-             different ? "DIFFERENT" : "NO SIGNIFICANT DIFFERENCE", different, tests.size(),
-             pairs.size(), pairs.size() == 1 ? "" : "s", p.size(), equalities,
-             untested ? fmt::format("; {} untested (fewer than 2 members with a value)", untested)
-                      : "");
+  fmt::print(
+      "{}: {} of {} metric differences over {} pair{} significant at 95% (Welch's t test, "
+      "Holm's correction over the {} t tests; {} without spread compared for "
+      "equality){}\n",
+      different ? "DIFFERENT" : "NO SIGNIFICANT DIFFERENCE", different, tests.size(), pairs.size(),
+      pairs.size() == 1 ? "" : "s", p.size(), equalities,
+      untested ? fmt::format("; {} untested (fewer than 2 members with a value)", untested) : "");
   return kExitOk;
 }
 

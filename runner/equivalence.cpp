@@ -91,7 +91,8 @@ std::string equivalence_report(const std::vector<PointStatistics>& golden,
   for (size_t k = 0; k < golden.size(); ++k) {
     const PointStatistics& g = golden[k];
     if (k >= now.size() || now[k].first_job != g.first_job) {
-      fail(k, g.first_job, "(design point)", "not in the fresh run: the study changed; update the golden file");
+      fail(k, g.first_job, "(design point)",
+           "not in the fresh run: the study changed; update the golden file");
       continue;
     }
     for (const auto& [metric, gs] : g.metrics) {
@@ -100,15 +101,15 @@ std::string equivalence_report(const std::vector<PointStatistics>& golden,
       const stats::Summary ns = it == now[k].metrics.end() ? stats::Summary{} : it->second;
       if (gs.n == 0 || ns.n == 0) {
         if (gs.n != ns.n)
-          fail(k, g.first_job, metric,
-               fmt::format("golden {} values, now {}", gs.n, ns.n));
+          fail(k, g.first_job, metric, fmt::format("golden {} values, now {}", gs.n, ns.n));
         continue;
       }
       const double margin = tol.of(metric).margin.value_or(default_margin(gs));
       const bool spread = gs.n >= 2 && ns.n >= 2 && (gs.std > 0 || ns.std > 0);
-      const stats::Equivalence e = spread ? stats::tost(ns, gs, margin, kAlpha)
-                                          : stats::Equivalence{ns.mean - gs.mean, ns.mean - gs.mean,
-                                                               std::fabs(ns.mean - gs.mean) <= margin};
+      const stats::Equivalence e = spread
+                                       ? stats::tost(ns, gs, margin, kAlpha)
+                                       : stats::Equivalence{ns.mean - gs.mean, ns.mean - gs.mean,
+                                                            std::fabs(ns.mean - gs.mean) <= margin};
       if (!e.equivalent)
         fail(k, g.first_job, metric,
              fmt::format("golden {}, now {}: difference in [{:.3g}, {:.3g}], margin ±{:.3g}",
@@ -119,7 +120,8 @@ std::string equivalence_report(const std::vector<PointStatistics>& golden,
   std::string out;
   if (!rows.empty())
     out += fmt::format("{:>5}  {:<16}  {:<26}  {}\n", "point", "first member", "metric",
-                       "golden and now: mean ± std (members)") + rows;
+                       "golden and now: mean ± std (members)") +
+           rows;
   out += fmt::format(
       "repro --statistical: {} — {} of {} metrics of {} design points {} (90% Welch interval of "
       "the difference of the means within ±margin: two one-sided tests at alpha = 0.05; "

@@ -9,16 +9,16 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
-#include <optional>
 #include <map>
+#include <optional>
 #include <set>
 
 #include "db/results.h"
 #include "db/sqlite.h"
 #include "db/statistics.h"
-#include "engine/sha256.h"
 #include "engine/case.h"
 #include "engine/model.h"
+#include "engine/sha256.h"
 #include "engine/simulate.h"
 #include "runner/case_file.h"
 #include "tests/command.h"
@@ -112,8 +112,14 @@ const WriterDefinitions kThreeMetrics{{{"converged", 1, "Converged", "", ""},
 std::string synthetic_database(const TempDir& dir) {
   const std::string path = dir.file("s.db");
   ResultsDb db(path, Access::create, kThreeMetrics);
-  const StudyRecord s{"ens", "", "study: ens\n", "[]", "case\n", sha256_hex("ens"),
-                      {"contact.damping", "solver.perturbation"}, "{}"};
+  const StudyRecord s{"ens",
+                      "",
+                      "study: ens\n",
+                      "[]",
+                      "case\n",
+                      sha256_hex("ens"),
+                      {"contact.damping", "solver.perturbation"},
+                      "{}"};
   struct Member {
     double damping;
     int k;
@@ -121,12 +127,14 @@ std::string synthetic_database(const TempDir& dir) {
     double time;
     std::optional<double> efficiency;
   };
-  const Member members[] = {{100, 0, false, 0.5, 0.9},          {100, 1, true, 0.1, std::nullopt},
-                            {100, 2, false, 0.5, 0.8},          {100, 3, true, 0.3, std::nullopt},
-                            {200, 0, false, 0.5, 1e9 + 4},      {200, 1, false, 0.5, 1e9 + 16}};
+  const Member members[] = {{100, 0, false, 0.5, 0.9},     {100, 1, true, 0.1, std::nullopt},
+                            {100, 2, false, 0.5, 0.8},     {100, 3, true, 0.3, std::nullopt},
+                            {200, 0, false, 0.5, 1e9 + 4}, {200, 1, false, 0.5, 1e9 + 16}};
   std::vector<JobLink> links;
   for (int i = 0; i < 6; ++i)
-    links.push_back({i, sha256_hex(std::to_string(i)), "{}",
+    links.push_back({i,
+                     sha256_hex(std::to_string(i)),
+                     "{}",
                      {{"contact.damping", fmt::format("{}", members[i].damping)},
                       {"solver.perturbation", std::to_string(members[i].k)}}});
   db.link_jobs(db.put_study(s, false), links, s.base_json);
@@ -193,10 +201,12 @@ class EnsembleStudy : public ::testing::Test {
         "case: cases/paper.yaml\n"
         "set: {solver.t_end: 0.05, metrics.window: [0.025, 0.05], profile.points: 1000}\n";
     std::ofstream(dir_->file("mu.yaml"))
-        << "study: mu\n" << common
+        << "study: mu\n"
+        << common
         << "sweep:\n  - grid: {contact.friction.mu: [0.02, 0.2]}\nensemble: {members: 3}\n";
     std::ofstream(dir_->file("later.yaml"))
-        << "study: later\n" << common
+        << "study: later\n"
+        << common
         << "sweep:\n  - grid: {contact.friction.mu: [0.02]}\nensemble: {members: 3, first: 3}\n";
     db_ = dir_->file("r.db");
     for (const char* s : {"mu.yaml", "later.yaml"}) {
@@ -252,7 +262,9 @@ TEST_F(EnsembleStudy, StatisticsViewAgreesWithTheJobsView) {
       double mean = (x[0] + x[1] + x[2]) / 3, squares = 0;
       for (double v : x) squares += (v - mean) * (v - mean);
       const double sd = std::sqrt(squares / 2);
-      auto close = [](double a, double b) { return a == b || std::fabs(a - b) <= 1e-12 * std::fabs(b); };
+      auto close = [](double a, double b) {
+        return a == b || std::fabs(a - b) <= 1e-12 * std::fabs(b);
+      };
       EXPECT_TRUE(close(s.real(col.at(m + "_mean")), mean)) << m << " at mu " << mu;
       EXPECT_TRUE(close(s.real(col.at(m + "_std")), sd)) << m << " at mu " << mu;
       EXPECT_EQ(s.real(col.at(m + "_min")), *std::min_element(x.begin(), x.end())) << m;
@@ -273,7 +285,8 @@ TEST_F(EnsembleStudy, StatisticsViewAgreesWithTheJobsView) {
 TEST_F(EnsembleStudy, ExportStatsWritesTheView) {
   const auto r = run_cyclo(fmt::format("export --db {} --study mu --stats", db_));
   ASSERT_EQ(r.code, 0) << r.out;
-  EXPECT_EQ(r.out.rfind("contact_friction_mu,members,done,diverged,converged_n,converged_mean,", 0), 0u)
+  EXPECT_EQ(r.out.rfind("contact_friction_mu,members,done,diverged,converged_n,converged_mean,", 0),
+            0u)
       << r.out.substr(0, 200);
   EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 3);
   const auto none = run_cyclo(fmt::format("export --db {} --study nothing --stats", db_));
@@ -309,7 +322,8 @@ TEST_F(EnsembleStudy, CompareRefusesWhatItCannotCompare) {
   const auto key = run_cyclo(fmt::format("compare --db {} --study mu --by contact.damping", db_));
   EXPECT_EQ(key.code, 2);
   EXPECT_NE(key.out.find("does not sweep contact.damping"), std::string::npos) << key.out;
-  EXPECT_EQ(run_cyclo(fmt::format("compare --db {} --study nope --by contact.damping", db_)).code, 2);
+  EXPECT_EQ(run_cyclo(fmt::format("compare --db {} --study nope --by contact.damping", db_)).code,
+            2);
 }
 
 // repro --golden --statistical against a golden file of the study mu: a build passes

@@ -1,16 +1,18 @@
 // The statistics of ensembles (db/statistics.h) against values known in closed form or
 // computed by hand.
-#include "db/statistics.h"
-
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <vector>
 
+#include "db/statistics.h"
+
 namespace cyclo::stats {
 namespace {
 
-double relative(double a, double b) { return std::fabs(a - b) / std::fabs(b); }
+double relative(double a, double b) {
+  return std::fabs(a - b) / std::fabs(b);
+}
 
 TEST(Statistics, MeanAndStdAreStableFarFromZero) {
   // 1e9 + {4, 7, 13, 16}: mean 1e9 + 10, variance (36 + 9 + 9 + 36) / 3 = 30. A sum of
