@@ -167,12 +167,16 @@ TEST_F(Repro, AnUnknownStudyOrNoJobInCommonIsRefused) {
 TEST_F(Repro, ToleranceInputsAreRefusedSayingWhereAndWhat) {
   const std::string tol = db_ + ".tol.yaml";
   const std::pair<std::string, std::string> files[] = {
-      {"torque_out_mean: 5\n", ":1:18: torque_out_mean: expected a map {rtol: X, atol: Y}"},
+      {"torque_out_mean: 5\n",
+       ":1:18: torque_out_mean: expected a map {rtol: X, atol: Y, margin: M}"},
       {"torque_mean: {rtol: 1}\n", ":1:1: 'torque_mean': not a metric; expected one of converged,"},
       {"torque_out_std: {rtol: 1e-3}\ntorque_out_mean: {rtol: abc}\n",
        ":2:25: torque_out_mean.rtol: expected a finite number >= 0, got 'abc'"},
       {"torque_out_mean: {rtol: .nan}\n", ":1:25: torque_out_mean.rtol: expected a finite number >= 0"},
-      {"torque_out_mean: {rtl: 1}\n", ":1:19: torque_out_mean.rtl: unknown key, expected rtol or atol"},
+      {"torque_out_mean: {rtl: 1}\n",
+       ":1:19: torque_out_mean.rtl: unknown key, expected rtol, atol or margin"},
+      {"torque_out_mean: {margin: -1}\n",
+       ":1:27: torque_out_mean.margin: expected a finite number >= 0, got '-1'"},
       {"steps: {atol: 1}\n", ":1:1: steps: a count or flag, always compared exactly"},
       // The bounds of every YAML file cyclo reads (runner/yaml_load.h).
       {"torque_out_mean: " + std::string(150, '[') + std::string(150, ']') + "\n",
