@@ -339,7 +339,7 @@ def test_default_metrics_demo():
 
 
 def ensemble_db(path):
-    """A hand-made ensemble study (cyclo cannot make one yet): contact.damping x 5 members
+    """A hand-made ensemble study (so that its numbers are known): contact.damping x 5 members
     (solver.perturbation 0..4), the statistics view s_ens as the ensemble issue defines it,
     computed here with numpy; one member diverged at C = 400."""
     con = fx.empty_db(path)
