@@ -123,9 +123,12 @@ void refresh_statistics_view(sql::Connection& db, const std::string& study,
   const bool ensemble = std::find(swept.begin(), swept.end(), kMember) != swept.end();
   std::string stored;
   {
-    auto s = db.prepare("SELECT sql FROM sqlite_schema WHERE name = ?");
+    auto s = db.prepare("SELECT type, sql FROM sqlite_schema WHERE name = ?");
     s.bind(1, view);
-    if (s.step()) stored = s.text(0);
+    if (s.step()) {
+      if (s.text(0) != "view") return;  // someone's own table of that name: left alone
+      stored = s.text(1);
+    }
   }
   if (!ensemble) {
     if (!stored.empty()) db.exec("DROP VIEW " + q(view));
