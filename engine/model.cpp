@@ -131,10 +131,9 @@ Model::Model(const Case& c)
     const Eigen::Vector2d centre = polar(g.eccentricity, cam_angle[w]);
     initial_state.segment<3>(3 * (kWheel0 + w)) << centre.x(), centre.y(), wheel_angle0[w];
   }
-  // An ensemble member starts a few ulps off (the state is double: solver.state_precision
-  // single would pass Precision::single).
-  initial_state[3 * kWheel0 + 2] =
-      perturbed_angle(wheel_angle0[0], c.solver.perturbation, Precision::double_);
+  // An ensemble member starts a few ulps off, in the state's precision (MODEL.md §10).
+  initial_state[3 * kWheel0 + 2] = perturbed_angle(wheel_angle0[0], c.solver.perturbation,
+                                                   c.solver.state_precision);
   const double rp = pitch_radius(g);
   for (int k = 0; k < sleeves_ext; ++k)
     initial_state.segment<2>(3 * (kSleeveExt0 + k)) = polar(rp, kTwoPi * k / sleeves_ext);
@@ -187,6 +186,7 @@ Evaluation::Evaluation(const Model& m)
       elastic(m.pairs(), 0.0),
       force(m.pairs(), 0.0),
       dissipation(m.pairs(), 0.0),
+      damping(m.pairs(), 0.0),
       parameter(kWheels * m.sleeves_ext, kNoParameter),
       sleeve_force(m.sleeves_ext + m.sleeves_int, Eigen::Vector2d::Zero()) {}
 
@@ -244,6 +244,7 @@ struct Contact {
 
 struct PointForce {
   double force, dissipation, normal_velocity, rate;
+  double damping;  // the damping term's share of dissipation [W]
 };
 
 // normal: unit, the direction the sleeve pushes the wheel; the wheel's and the sleeve's
@@ -264,7 +265,7 @@ PointForce contact_force(const Contact& c, double stiffness, double penetration,
   apply_force(c.F, c.wheel_body, c.wheel, wheel_point, f);
   apply_force(c.F, c.sleeve_body, c.sleeve, sleeve_point, -f);
   c.sleeve_force -= f;
-  return {fn.force, fn.dissipation + std::abs(ft * vt), vn, rate};
+  return {fn.force, fn.dissipation + std::abs(ft * vt), vn, rate, fn.dissipation};
 }
 
 // The force at one contact point, summed into pair p's totals.
@@ -277,6 +278,7 @@ PointForce add_point_force(const Contact& c, int p, double stiffness, double pen
   out.elastic[p] += elastic_energy(c.m.law, stiffness, penetration);
   out.force[p] += f.force;
   out.dissipation[p] += f.dissipation;
+  out.damping[p] += f.damping;
   return f;
 }
 
@@ -303,6 +305,7 @@ void clear_pair(Evaluation& out, int p) {
   out.penetration[p] = 0.0, out.rate[p] = 0.0, out.stiffness[p] = 0.0;
   out.normal_velocity[p] = 0.0, out.elastic[p] = 0.0, out.force[p] = 0.0;
   out.dissipation[p] = 0.0;
+  out.damping[p] = 0.0;
 }
 
 // The exact search's contact of wheel w and external sleeve k, whose centre is (sx, sy) in
@@ -425,6 +428,7 @@ void internal_contact(const Model& m, const ContactHistory& history, const Wheel
   out.elastic[p] = elastic_energy(m.law, K, penetration);
   out.force[p] = f.force;
   out.dissipation[p] = f.dissipation;
+  out.damping[p] = f.damping;
   record_pair(out, p, m.hole_stiffness.radius_bounded, penetration, K, f);
 }
 
@@ -476,6 +480,9 @@ void evaluate(const Model& m, const ContactHistory& history, double t, const Eig
   double dissipated = 0.0;
   for (double d : out.dissipation) dissipated += d;
   out.power_dissipated = dissipated;
+  double damping = 0.0;
+  for (double d : out.damping) damping += d;
+  out.power_damping = damping;
 }
 
 void update_history(const Model& m, const Evaluation& at_new_state, ContactHistory& history) {
@@ -494,6 +501,11 @@ double kinetic_energy(const Model& m, const Eigen::VectorXd& y) {
   double e = 0.0;
   for (size_t i = 0; i < mass.size(); ++i) e += 0.5 * mass[i] * v[i] * v[i];
   return e;
+}
+
+void project(const Model& m, double t, Eigen::VectorXd& y, Workspace& ws) {
+  const DriverMotion drive = drive_motion(m.options.drive, t);
+  m.mechanism.project(y.data(), y.data() + m.mechanism.coordinates(), {&drive, 1}, ws.solver);
 }
 
 double constraint_violation(const Model& m, double t, const Eigen::VectorXd& y, Workspace& ws) {

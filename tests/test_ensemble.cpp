@@ -84,11 +84,21 @@ TEST(Perturbation, FloatStateMembersAreDistinctFloats) {
   }
 }
 
-TEST(Perturbation, MembersTakeOtherTrajectories) {
+class MembersTakeOtherTrajectories : public ::testing::TestWithParam<Precision> {};
+
+INSTANTIATE_TEST_SUITE_P(Perturbation, MembersTakeOtherTrajectories,
+                         ::testing::Values(Precision::double_, Precision::single),
+                         [](const auto& info) {
+                           return std::string(info.param == Precision::single ? "FloatState"
+                                                                              : "DoubleState");
+                         });
+
+TEST_P(MembersTakeOtherTrajectories, InTheStatesPrecision) {
   std::set<std::string> fingerprints;
   std::set<double> ripple;
   for (int k = 0; k < 3; ++k) {
     Case c = short_case();
+    c.solver.state_precision = GetParam();
     c.solver.perturbation = k;
     const SimulationResult r = simulate(*build_model(c));
     ASSERT_EQ(r.termination, Termination::completed) << k;

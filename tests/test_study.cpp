@@ -540,7 +540,9 @@ TEST(JobIdentity, IdsOfCycloZeroOneStay) {
   EXPECT_EQ(fixture, stored);
   // The nightly study: by index, but for the jobs whose meaning changed. Its ensemble made
   // 0.1.0's job i the first member (solver.perturbation 0) of design point i: job i M.
-  const std::map<long long, std::string> changed_meaning = {};
+  const std::map<long long, std::string> changed_meaning = {
+      {1, "profile.fd_precision: single computes all of eqs. 1 and 4-7 in float since issue 15, "
+          "t +- h included"}};
   const Study nightly_study = load_study((src / "studies/nightly/nightly.yaml").string());
   const long long members = nightly_study.members();
   const auto now = ids_of(nightly_study);

@@ -14,7 +14,8 @@ profile:
   bisection_tol: 1.0e-5        # eq. 15 [rad]
   curvature: fd                # circle3 | fd | analytic
   fd_step: 1.0e-2              # h, in the parameter t [rad]
-  fd_precision: double         # double | single (eqs. 4-7 in float, as Fortran REAL)
+  fd_precision: double         # double | single (eqs. 1, 4-7 in float, t +- h too, as Fortran REAL)
+  circle3_precision: double    # double | single (eqs. 17-19 in float)
 bodies:                        # paper Table 3: mass [kg], inertia [kg m^2]
   input_shaft:  {mass: 0.2341, inertia: 1.846e-6}
   output_shaft: {mass: 1.6345, inertia: 1.373e-4}
@@ -52,6 +53,8 @@ solver:
   dt_max: 1.0e-4
   t_end: 0.5           # [s]
   baumgarte: {alpha: 0.0, beta: 0.0}
+  state_precision: double   # double | single (y and t rounded to float after each step)
+  drift_control: none       # none (the paper) | projection (q, v onto the joints after each step)
   perturbation: 0      # ensemble member k: wheel 1 starts k ulps off its conjugate angle
 failure: {penetration: 1.0e-3, force: 1.0e6}   # [m], [N]
 metrics: {window: [0.25, 0.5]}   # [s] steady-state window for the statistics
