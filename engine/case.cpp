@@ -72,6 +72,7 @@ bool is_later_key(std::string_view key) {
       "gearbox.errors.sleeve_radius", "gearbox.errors.sleeve_radial",
       "gearbox.errors.sleeve_tangential", "gearbox.errors.eccentricity", "gearbox.errors.phase",
       "analysis", "static.input_angle",
+      "solver.perturbation",
   };
   for (std::string_view k : kLater)
     if (k == key) return true;
@@ -370,6 +371,8 @@ std::vector<CaseProblem> validate(const Case& c) {
                              "t_end = {})",
                              spacing, v.dt, v.t_end));
   }
+  check.ge("solver.perturbation", v.perturbation, 0);
+  check.le("solver.perturbation", v.perturbation, kMaxPerturbation);
 
   check.gt("failure.penetration", c.failure.penetration, 0);
   check.gt("failure.force", c.failure.force, 0);

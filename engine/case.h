@@ -195,7 +195,14 @@ struct SolverOptions {
   Precision state_precision = Precision::double_;
   // projection: q and v onto the constraints after every step (MODEL.md §10)
   DriftControl drift_control = DriftControl::none;
+  // Ensemble member k: wheel 1 starts k ulps off its conjugate angle (MODEL.md §10);
+  // 0 is the plain job.
+  int perturbation = 0;
 };
+
+// The largest solver.perturbation: 1000 ulps of wheel 1's angle are 2.8e-14 rad in double
+// state (far below any tolerance of a gearbox), and 1.5e-5 rad in float state.
+constexpr int kMaxPerturbation = 1000;
 
 struct FailureOptions {
   double penetration = 1.0e-3;  // delta_fail [m]
@@ -316,6 +323,7 @@ void for_each_key(Case_& c, F&& f) {
   f("solver.baumgarte.beta", v.baumgarte.beta);
   f("solver.state_precision", v.state_precision);
   f("solver.drift_control", v.drift_control);
+  f("solver.perturbation", v.perturbation);
   f("failure.penetration", c.failure.penetration);
   f("failure.force", c.failure.force);
   f("metrics.window", c.metrics.window);

@@ -176,6 +176,9 @@ Model::Model(const Case& c)
     const Eigen::Vector2d centre = polar(cam_radius, cam_angle[w]);
     initial_state.segment<3>(3 * (kWheel0 + w)) << centre.x(), centre.y(), wheel_angle[w];
   }
+  // An ensemble member starts a few ulps off, in the state's precision (MODEL.md §10).
+  initial_state[3 * kWheel0 + 2] = perturbed_angle(wheel_angle[0], c.solver.perturbation,
+                                                   c.solver.state_precision);
   for (int k = 0; k < sleeves_ext; ++k)
     initial_state.segment<2>(3 * (kSleeveExt0 + k)) = sleeve_centre[k];
   std::vector<Eigen::Vector2d> pin_now = pin;  // the pins where the output stands
@@ -204,6 +207,18 @@ Model::Model(const Case& c)
       v[3 * (sleeve_int0() + j)] = u.x(), v[3 * (sleeve_int0() + j) + 1] = u.y();
     }
   }
+}
+
+double perturbed_angle(double angle, int k, Precision state) {
+  if (k == 0) return angle;
+  constexpr double up = std::numeric_limits<double>::infinity();
+  if (state == Precision::single) {
+    float a = static_cast<float>(angle);
+    for (int i = 0; i < k; ++i) a = std::nextafter(a, static_cast<float>(up));
+    return a;
+  }
+  for (int i = 0; i < k; ++i) angle = std::nextafter(angle, up);
+  return angle;
 }
 
 constexpr double kNoParameter = std::numeric_limits<double>::quiet_NaN();

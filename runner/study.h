@@ -20,12 +20,18 @@
 //                  {metric: M, above: X} | {metric: M, below: X}, tol: T, members: 1}
 //                  # at most one: the other blocks are then design points, each searched
 //                  # along K by bisection (runner/boundary.h)
+//   ensemble: {members: M, first: K}   # optional: every design point runs as members
+//                                      # solver.perturbation = K..K+M-1 (K defaults to 0)
 //   timeseries: {every: 100, channels: [torque_out, ...]}   # optional
 //   db: results.db                  # optional, relative to the current directory
 //
 // VALUES: a list, a single value, {linspace: [a, b, n]}, {logspace: [a, b, n]} (values, not
 // exponents) or {range: [start, stop, step]} (stop excluded). Generated values are the
 // decimals a user would have typed where they lie that close (typed_decimal).
+//
+// An ensemble (MODEL.md §10) is one more swept key, solver.perturbation, appended to the
+// study's swept keys and walked innermost: the members of a design point (the values of
+// the other swept keys) are consecutive jobs.
 #pragma once
 
 #include <cstdint>
@@ -95,6 +101,12 @@ struct TimeseriesRequest {
   std::vector<std::string> channels;  // empty: all
 };
 
+// ensemble: {members: M, first: K}; members 0 when the study has none.
+struct Ensemble {
+  int members = 0;
+  int first = 0;
+};
+
 struct Study {
   std::string name;
   std::string description;
@@ -108,7 +120,11 @@ struct Study {
   Case base;                                            // case file + set + --set
   std::vector<SweepBlock> blocks;  // with a boundary: the design points
   std::optional<BoundarySpec> boundary;
-  std::vector<int> swept;  // swept keys, first-appearance order
+  std::vector<int> swept;  // swept keys, first-appearance order (solver.perturbation last
+                           // in an ensemble)
+  Ensemble ensemble;
+  // Jobs per design point of the sweep: the members of an ensemble, else 1.
+  long long members() const { return ensemble.members > 0 ? ensemble.members : 1; }
 
   long long raw_size() const;  // jobs before removing repeats
   std::vector<std::string> swept_names() const;
@@ -132,6 +148,8 @@ double typed_decimal(double x);
 
 struct Job {
   long long index = 0;  // among the study's unique jobs
+  long long point = 0;  // its design point, among the study's unique ones (= index without
+                        // an ensemble)
   Case value;
   // Where the sweep made it: its block and its index in the block (for job_at()).
   int block = 0;
@@ -154,6 +172,7 @@ class JobSequence {
   size_t block_ = 0;
   long long local_ = 0;
   long long unique_ = 0;
+  long long points_ = 0;
   long long repeats_ = 0;
   struct PairHash {
     size_t operator()(const std::pair<uint64_t, uint64_t>& p) const { return p.first ^ p.second; }

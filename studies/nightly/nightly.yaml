@@ -1,7 +1,10 @@
 # The nightly reproducibility reference: short runs that together touch every
 # discretization, curvature method, contact law, stiffness model, contact search and
 # integrator, the static analysis and the assembly with manufacturing errors.
-# Its metrics and series hashes are kept in golden.csv (cyclo repro --golden).
+# Its metrics and series hashes are kept in golden.csv (cyclo repro --golden), and so are
+# the statistics of each design point's 3 members (wheel 1 starting 0, 1 and 2 ulps off,
+# MODEL.md §10), for builds that cannot agree in bits (cyclo repro --golden --statistical).
+# The members triple the cost: 60 jobs, about 30 s on 2 cores instead of 10.
 study: nightly
 description: Nightly reference set — each discretization, curvature, contact law and integrator
 case: ../cases/paper.yaml
@@ -30,3 +33,4 @@ sweep:
       - {contact.search: exact, gearbox.backlash.equidistant: 5.0e-6, gearbox.output.hole_clearance: 4.0e-6,
          gearbox.errors.sleeve_radius: -1.0e-6, gearbox.errors.sleeve_tangential: 8.0e-6,
          gearbox.errors.eccentricity: 2.0e-6, gearbox.errors.phase: 1.0e-3}
+ensemble: {members: 3}
