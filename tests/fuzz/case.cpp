@@ -29,7 +29,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     b.apply_text(text, "fuzz.yaml");
     for (const auto& s : sets) b.set_argument(s);
     const cyclo::Case& c = b.check();
-    cyclo::job_hash(cyclo::case_json(c));
+    cyclo::job_hash(c);
   } catch (const cyclo::InputError&) {
   }
   return 0;
