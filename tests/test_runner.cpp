@@ -360,10 +360,11 @@ TEST_F(Runner, CtrlCKeepsResultsExits130AndTheNextRunResumes) {
 }
 
 TEST_F(Runner, TimeoutFailsTheJobNotTheStudyAndRetryRunsItAgain) {
-  // One job of 2 s simulated time cannot finish in 1 s of wall time; the others can.
-  const std::string s = study("t", "  - list: [{solver.t_end: 2.0, metrics.window: [1.0, 2.0]},"
+  // One job of 10 s simulated time (about 11 s of CPU in release) cannot finish in 3 s of
+  // wall time; the other, of 0.02 s, finishes well within it also under ASan on a busy machine.
+  const std::string s = study("t", "  - list: [{solver.t_end: 10.0, metrics.window: [1.0, 2.0]},"
                                    " {contact.damping: 200}]\n");
-  Output o = cyclo("run " + s + " --db " + db() + " -j 2 --job-timeout 1");
+  Output o = cyclo("run " + s + " --db " + db() + " -j 2 --job-timeout 3");
   EXPECT_EQ(o.code, 3) << o.out;
   EXPECT_EQ(count(db(), "SELECT COUNT(*) FROM jobs WHERE status = 'failed' AND failure_reason LIKE 'timeout%'"), 1);
   EXPECT_EQ(count(db(), "SELECT COUNT(*) FROM jobs WHERE status = 'done'"), 1);
