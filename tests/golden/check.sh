@@ -7,7 +7,7 @@
 # Exit 77 when its compiler or qemu is not installed.
 set -uo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/../../tools/setup.sh"
-jobs_exe=$1 golden=$2 kind=$3
+jobs_exe=$1 golden=$2 kind=$3 only=()
 
 require() {
   for tool in "$@"; do
@@ -31,10 +31,13 @@ case $kind in
   aarch64)
     require aarch64-linux-gnu-g++ qemu-aarch64
     build aarch64
-    engine=(qemu-aarch64 "$CYCLO_ROOT/build/aarch64/tests/golden/golden_engine") ;;
+    # Member 0 of each design point: the members run the same code from another start, and
+    # under qemu every job costs about 30 times its native time.
+    engine=(qemu-aarch64 "$CYCLO_ROOT/build/aarch64/tests/golden/golden_engine")
+    only=(--first-members) ;;
   *) echo "usage: check.sh GOLDEN_JOBS GOLDEN (host GOLDEN_ENGINE | clang | aarch64)"; exit 2 ;;
 esac
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 "$jobs_exe" "$golden" >"$tmp/jobs.txt" || exit 1
-"${engine[@]}" "$tmp/jobs.txt" "$golden"
+"${engine[@]}" "$tmp/jobs.txt" "$golden" "${only[@]}"

@@ -12,6 +12,8 @@
 #include <chrono>
 #include <fstream>
 #include <map>
+#include <set>
+#include <string_view>
 #include <sstream>
 #include <thread>
 #include <vector>
@@ -124,8 +126,11 @@ const char* platform() {
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc != 3) {
-    fmt::print(stderr, "usage: golden_engine JOBS GOLDEN\n");
+  // --first-members: only the jobs of solver.perturbation 0, one per design point (under
+  // qemu each job costs about 30 times its native time; the members take the same code).
+  const bool first_members = argc == 4 && std::string_view(argv[3]) == "--first-members";
+  if (argc != 3 && !first_members) {
+    fmt::print(stderr, "usage: golden_engine JOBS GOLDEN [--first-members]\n");
     return 2;
   }
   std::vector<Job> jobs;
@@ -136,6 +141,15 @@ int main(int argc, char** argv) {
   } catch (const std::exception& e) {
     fmt::print(stderr, "golden_engine: {}\n", e.what());
     return 2;
+  }
+  if (first_members) {
+    std::set<std::string> left_out;
+    std::erase_if(jobs, [&](const Job& j) {
+      return j.value.solver.perturbation != 0 && left_out.insert(j.id).second;
+    });
+    std::erase_if(golden, [&](const auto& row) { return left_out.count(row.first.first) > 0; });
+    fmt::print("golden_engine: {} jobs of perturbation 0 ({} members left out)\n", jobs.size(),
+               left_out.size());
   }
   const unsigned threads = std::max(1u, std::thread::hardware_concurrency());  // jobs at a time
 
