@@ -419,10 +419,10 @@ long long ResultsDb::unlink_from(long long study, long long count) {
   return n;
 }
 
-void ResultsDb::put_boundaries(long long study, const std::string& key, long long max_evaluations,
-                               const std::vector<BoundaryRow>& rows) {
+void ResultsDb::put_boundaries(long long study, const std::vector<std::string>& keys,
+                               long long max_jobs, const std::vector<BoundaryRow>& rows) {
   sql::Transaction t(impl_->db);
-  impl_->schema.refresh_boundary_view(study, key);
+  impl_->schema.refresh_boundary_view(study, keys);
   impl_->db.prepare("DELETE FROM boundaries WHERE study = ?").bind(1, study).run();
   auto insert = impl_->db.prepare("INSERT INTO boundaries VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
   auto unlink =
@@ -440,8 +440,7 @@ void ResultsDb::put_boundaries(long long study, const std::string& key, long lon
     insert.bind(8, r.evaluations);
     insert.bind(9, r.outcome).bind(10, r.note).run();
     if (r.finished)
-      unlink.bind(1, study).bind(2, r.first_idx + r.evaluations)
-          .bind(3, r.first_idx + max_evaluations).run();
+      unlink.bind(1, study).bind(2, r.first_idx + r.jobs).bind(3, r.first_idx + max_jobs).run();
   }
   t.commit();
 }

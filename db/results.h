@@ -203,7 +203,8 @@ struct BoundaryRow {
   int evaluations = 0;
   std::string outcome;      // searching, found, none_in_range, not_monotone, failed
   std::string note;
-  bool finished = false;    // its links beyond its evaluations are removed
+  bool finished = false;  // its links beyond its evaluations' jobs are removed
+  long long jobs = 0;     // its evaluations' jobs (evaluations x members)
 };
 
 enum class Access { read_only, write, create };
@@ -239,11 +240,11 @@ class ResultsDb {
   // linked); returns how many.
   long long unlink_from(long long study, long long count);
   // Writes the rows of a boundary study (table boundaries, made when missing) in one
-  // transaction and makes its view b_<study>: the design point's swept values but `key`
+  // transaction and makes its view b_<study>: the design point's swept values but `keys`
   // (from its first evaluation's link), then the rows' columns. A finished point's links
-  // beyond its evaluations, up to `max_evaluations`, are removed (left by an earlier
+  // beyond its evaluations' jobs, up to `max_jobs`, are removed (left by an earlier
   // definition).
-  void put_boundaries(long long study, const std::string& key, long long max_evaluations,
+  void put_boundaries(long long study, const std::vector<std::string>& keys, long long max_jobs,
                       const std::vector<BoundaryRow>& rows);
   // The states of jobs, nullopt for ids not in the database.
   std::optional<JobState> job_state(const std::string& id);

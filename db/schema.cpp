@@ -528,7 +528,7 @@ CREATE TABLE IF NOT EXISTS boundaries (
 ) WITHOUT ROWID
 )sql";
 
-void Schema::refresh_boundary_view(long long study, const std::string& key) {
+void Schema::refresh_boundary_view(long long study, const std::vector<std::string>& keys) {
   db_.exec(kBoundariesSql);
   auto s = db_.prepare("SELECT name, swept_json FROM studies WHERE id = ?");
   s.bind(1, study);
@@ -538,7 +538,7 @@ void Schema::refresh_boundary_view(long long study, const std::string& key) {
   s.reset();
   std::string columns = "b.point AS point";
   for (size_t k = 0; k < swept.size(); ++k)
-    if (swept[k] != key)
+    if (std::find(keys.begin(), keys.end(), swept[k]) == keys.end())
       columns += fmt::format(", sj.p{} AS {}", k,
                              sql::quote_identifier(parameter_column(swept[k])));
   columns +=

@@ -78,8 +78,9 @@ class Schema {
   void refresh_view(long long study);
   void refresh_all_views();
   // Makes the table boundaries when missing and the view b_<study> of a boundary study
-  // searching along `key` (runner/boundary.h).
-  void refresh_boundary_view(long long study, const std::string& key);
+  // searching along `keys[0]` (runner/boundary.h); it shows the design point's swept keys
+  // but `keys` (the searched key and, with members, solver.perturbation).
+  void refresh_boundary_view(long long study, const std::vector<std::string>& keys);
 
  private:
   void load_definitions();

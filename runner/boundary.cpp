@@ -38,6 +38,24 @@ bool criterion_holds(const BoundarySpec& spec, std::optional<double> value) {
   return false;
 }
 
+bool majority_holds(const BoundarySpec& spec, const std::vector<std::optional<double>>& members) {
+  const auto n = std::count_if(members.begin(), members.end(),
+                               [&](std::optional<double> v) { return criterion_holds(spec, v); });
+  return 2 * static_cast<size_t>(n) > members.size();
+}
+
+namespace {
+
+// The members' median (the value of a single member), undefined when a member's is: the
+// value the monotonicity check compares.
+std::optional<double> median(std::vector<std::optional<double>> members) {
+  if (std::any_of(members.begin(), members.end(), [](auto v) { return !v; })) return std::nullopt;
+  std::sort(members.begin(), members.end());
+  return members[members.size() / 2];
+}
+
+}  // namespace
+
 double BoundarySearch::midpoint() const {
   // The geometric mean as sqrt(a) sqrt(b): no underflow of a b, and IEEE-754 basic
   // operations only (the same bits everywhere).
@@ -51,9 +69,10 @@ std::vector<double> BoundarySearch::next() const {
   return {midpoint()};
 }
 
-void BoundarySearch::record(std::optional<double> value) {
+void BoundarySearch::record(const std::vector<std::optional<double>>& members) {
   const double x = next().at(0);
-  const bool holds = criterion_holds(spec_, value);
+  const bool holds = majority_holds(spec_, members);
+  const std::optional<double> value = median(members);
   ++evaluations_;
   if (evaluations_ == 1) {
     holds_low_ = holds, value_low_ = value;

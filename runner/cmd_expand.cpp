@@ -22,8 +22,10 @@ int expand_boundary(const Study& s, const ExpandArgs& a) {
   const BoundarySpec& b = *s.boundary;
   const std::string key = case_keys()[static_cast<size_t>(b.key)];
   std::vector<std::string> others;
+  // The members' solver.perturbation is no property of a design point.
+  const std::string members_key = b.members > 1 ? "solver.perturbation" : "";
   for (const auto& k : s.swept_names())
-    if (k != key) others.push_back(k);
+    if (k != key && k != members_key) others.push_back(k);
   std::string table = fmt::format("{:>8}", "point");
   for (const auto& k : others) table += fmt::format("  {}", k);
   table += "\n";
@@ -34,13 +36,15 @@ int expand_boundary(const Study& s, const ExpandArgs& a) {
     if (n++ >= a.limit) continue;
     table += fmt::format("{:>8}", job.index);
     for (const auto& [k, value] : job_parameters(s, job.value))
-      if (k != key) table += fmt::format("  {:>{}}", value, k.size());
+      if (k != key && k != members_key) table += fmt::format("  {:>{}}", value, k.size());
     table += "\n";
   }
-  fmt::print("study {}: {} design points, each searched along {} in [{}, {}] ({} scale, tol {}): "
-             "at most {} evaluations each, at most {} jobs in all, decided as the run goes\n{}",
-             s.name, n, key, b.low, b.high, b.log ? "log" : "linear", b.tol, b.max_evaluations(),
-             n * b.max_evaluations(), table);
+  fmt::print(
+      "study {}: {} design points, each searched along {} in [{}, {}] ({} scale, tol {}): "
+      "at most {} evaluations each{}, at most {} jobs in all, decided as the run goes\n{}",
+      s.name, n, key, b.low, b.high, b.log ? "log" : "linear", b.tol, b.max_evaluations(),
+      b.members > 1 ? fmt::format(" of {} members (majority)", b.members) : "", n * b.max_jobs(),
+      table);
   if (n > a.limit) fmt::print("... {} more (--limit)\n", n - a.limit);
   return 0;
 }

@@ -163,8 +163,12 @@ void run_boundary(const Study& study, ResultsDb& db, const RunOptions& options,
                   const PlanOptions& po, const StudyRecord& record, std::atomic<bool>& stop,
                   RunSummary& sum) {
   const BoundarySpec& spec = *study.boundary;
-  const long long per_point = spec.max_evaluations();
+  const long long per_point = spec.max_jobs();  // member k of evaluation e: e * M + k
+  const int members = spec.members;
   const std::string key = case_keys()[static_cast<size_t>(spec.key)];
+  // b_<study> shows neither the searched key nor the members' perturbation.
+  std::vector<std::string> hidden = {key};
+  if (members > 1) hidden.push_back("solver.perturbation");
   const std::string metric_version = [&] {
     for (const auto& d : metric_table())
       if (d.name == spec.metric) return std::to_string(d.version);
@@ -206,6 +210,7 @@ void run_boundary(const Study& study, ResultsDb& db, const RunOptions& options,
       BoundaryRow r{p.index, p.index * per_point, std::nullopt, std::nullopt, s.holds_low(),
                     s.holds_high(), s.evaluations(), outcome_name(s.outcome()), s.note(),
                     s.finished()};
+      r.jobs = static_cast<long long>(s.evaluations()) * members;
       if (s.evaluations() > 0) r.low = s.low(), r.high = s.high();
       out.push_back(std::move(r));
     }
@@ -215,7 +220,8 @@ void run_boundary(const Study& study, ResultsDb& db, const RunOptions& options,
   std::exception_ptr error;
   try {
     for (;;) {
-      // The round's evaluations, in the order of the design points.
+      // The round's jobs, in the order of the design points: each evaluation's members
+      // together.
       struct Evaluation {
         Point* point;
         std::string id;
@@ -234,12 +240,16 @@ void run_boundary(const Study& study, ResultsDb& db, const RunOptions& options,
                                       problems[0].message));
             break;
           }
-          std::string identity, diff;
-          writer.write(c, identity, diff);
-          JobLink l{p.index * per_point + e++, writer.job_hash(c, identity), diff,
-                    job_parameters(study, c)};
-          round.push_back({&p, l.id, std::move(c)});
-          links.push_back(std::move(l));
+          for (int k = 0; k < members; ++k) {
+            if (members > 1) c.solver.perturbation = k;
+            std::string identity, diff;
+            writer.write(c, identity, diff);
+            JobLink l{p.index * per_point + e * members + k, writer.job_hash(c, identity), diff,
+                      job_parameters(study, c)};
+            round.push_back({&p, l.id, c});
+            links.push_back(std::move(l));
+          }
+          ++e;
         }
       }
       if (round.empty()) break;
@@ -269,8 +279,9 @@ void run_boundary(const Study& study, ResultsDb& db, const RunOptions& options,
           long long later = 0;
           for (const Point& p : points)
             if (!p.search.finished())
-              later += per_point - p.search.evaluations() -
-                       static_cast<long long>(p.search.next().size());
+              later += (spec.max_evaluations() - p.search.evaluations() -
+                        static_cast<long long>(p.search.next().size())) *
+                       members;
           std::lock_guard lock(progress_mutex);
           progress.set_total(counts.to_run + later);
         }
@@ -299,46 +310,55 @@ void run_boundary(const Study& study, ResultsDb& db, const RunOptions& options,
       if (stop) break;
 
       // The stored criterion, in the order of the evaluations: a point takes its results
-      // up to the first that is not stored (another process holds it: the next round
-      // plans it again).
+      // up to the first evaluation with a member not stored (another process holds it:
+      // the next round plans it again).
       // (A dry run reads every job's: the study may not be stored yet.)
       const Outcomes stored = options.dry_run ? db.outcomes() : store->outcomes(study.name);
       bool progressed = false;
       for (Point& p : points) p.waiting = false;
-      for (size_t i = 0; i < round.size(); ++i) {
-        Point& p = *round[i].point;
+      for (size_t first = 0; first < round.size(); first += members) {
+        Point& p = *round[first].point;
         if (p.waiting || p.search.finished()) continue;
-        if (auto it = stored.find(round[i].id); it != stored.end()) {
+        std::vector<std::optional<double>> values;
+        for (size_t i = first; i < first + members; ++i) {
+          auto it = stored.find(round[i].id);
+          if (it == stored.end()) break;
           const JobOutcome& o = it->second;
           auto v = o.metrics.find(spec.metric);
           auto version = o.versions.find(spec.metric);
           const bool current = v != o.metrics.end() && version != o.versions.end() &&
                                std::to_string(version->second) == metric_version;
-          p.search.record(current ? v->second : std::nullopt);
+          values.push_back(current ? v->second : std::nullopt);
+        }
+        if (values.size() == static_cast<size_t>(members)) {
+          p.search.record(values);
           progressed = true;
           continue;
         }
-        const std::optional<JobState> s =
-            options.dry_run ? db.job_state(round[i].id) : store->state(round[i].id);
-        if (s && s->status == JobStatus::failed) {
-          p.search.fail(fmt::format("evaluation {} at {} = {} failed (job {}); --retry-failed "
-                                    "runs it again",
-                                    links[i].index - p.index * per_point, key,
-                                    key_number(round[i].value, spec.key).value_or(0),
-                                    round[i].id.substr(0, 16)));
+        p.waiting = true;
+        for (size_t i = first; i < first + members; ++i) {
+          const std::optional<JobState> s =
+              options.dry_run ? db.job_state(round[i].id) : store->state(round[i].id);
+          if (!s || s->status != JobStatus::failed) continue;
+          const long long j = links[i].index - p.index * per_point;
+          p.search.fail(fmt::format(
+              "evaluation {}{} at {} = {} failed (job {}); "
+              "--retry-failed runs it again",
+              j / members, members > 1 ? fmt::format(" (member {})", j % members) : "", key,
+              key_number(round[i].value, spec.key).value_or(0), round[i].id.substr(0, 16)));
+          p.waiting = false;
           progressed = true;
-        } else {
-          p.waiting = true;
+          break;
         }
       }
-      if (!options.dry_run) store->put_boundaries(study_id, key, per_point, rows());
+      if (!options.dry_run) store->put_boundaries(study_id, hidden, per_point, rows());
       // Nothing stored by this round: another process is running its jobs.
       if (!progressed && !options.dry_run)
         for (int i = 0; i < 10 && !stop; ++i)
           std::this_thread::sleep_for(std::chrono::milliseconds(100));
     }
     if (store && !stop) {
-      store->put_boundaries(study_id, key, per_point, rows());
+      store->put_boundaries(study_id, hidden, per_point, rows());
       const bool all_finished = std::all_of(points.begin(), points.end(),
                                             [](const Point& p) { return p.search.finished(); });
       if (all_finished && po.shards == 1)

@@ -76,10 +76,10 @@ Outcomes Store::outcomes(const std::string& study) {
   return call<Outcomes>([&] { return db_.outcomes(study); });
 }
 
-void Store::put_boundaries(long long study, const std::string& key, long long max_evaluations,
-                           const std::vector<BoundaryRow>& rows) {
+void Store::put_boundaries(long long study, const std::vector<std::string>& keys,
+                           long long max_jobs, const std::vector<BoundaryRow>& rows) {
   call<bool>([&] {
-    db_.put_boundaries(study, key, max_evaluations, rows);
+    db_.put_boundaries(study, keys, max_jobs, rows);
     return true;
   });
 }

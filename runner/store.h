@@ -55,7 +55,7 @@ class Store {
   long long unlink_from(long long study, long long count);
   // The study's finished jobs (ResultsDb::outcomes).
   Outcomes outcomes(const std::string& study);
-  void put_boundaries(long long study, const std::string& key, long long max_evaluations,
+  void put_boundaries(long long study, const std::vector<std::string>& keys, long long max_jobs,
                       const std::vector<BoundaryRow>& rows);
   // Waits until every result pushed before is stored (or lost to a storage error).
   void flush();

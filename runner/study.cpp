@@ -497,7 +497,7 @@ class StudyParser {
     }
   }
 
-  // boundary: {key: K, range: [a, b], scale: log | linear, criterion: C, tol: T, members: 1}.
+  // boundary: {key: K, range: [a, b], scale: log | linear, criterion: C, tol: T, members: M}.
   void boundary(const YAML::Node& body, const Origin& o) {
     if (s_.boundary) {
       p_.add(o, fmt::format("boundary: a study has at most one boundary block (one is at {})",
@@ -581,16 +581,16 @@ class StudyParser {
     if (!criterion(body["criterion"], b)) ok = false;
     if (const YAML::Node members = body["members"]) {
       long long n = 0;
-      if (!read_integer(members, n) || n < 1) {
-        p_.add(at(members, s_.path), fmt::format("boundary.members: expected a whole number >= 1, "
-                                                 "got {}", describe(members)));
-        ok = false;
-      } else if (n > 1) {
-        // The ensembles of a design point need the case key solver.perturbation.
+      // Odd, so that the majority of the members always decides (no ties).
+      if (!read_integer(members, n) || n < 1 || n % 2 == 0 || n > kMaxPerturbation + 1) {
         p_.add(at(members, s_.path),
-               "boundary.members: ensembles (members > 1) need the case key solver.perturbation, "
-               "which this cyclo does not have yet; use members: 1");
+               fmt::format("boundary.members: expected an odd whole number from 1 to {} (the "
+                           "criterion holds when it holds for the majority of the members), "
+                           "got {}",
+                           kMaxPerturbation + 1, describe(members)));
         ok = false;
+      } else {
+        b.members = static_cast<int>(n);
       }
     }
     if (ok && b.bisections() > 60) {
@@ -1108,6 +1108,28 @@ Study parse_study(std::string yaml_text, const std::string& path, std::span<cons
         p.add(b.origin, fmt::format("{} is searched by the boundary block at {}; the other "
                                     "blocks give its design points and cannot sweep it too",
                                     name, s.boundary->origin.place()));
+    // Members 0..M-1 of every evaluation are solver.perturbation 0..M-1 (runner/boundary.h).
+    if (s.boundary->members > 1) {
+      const int perturbation = key_index("solver.perturbation");
+      const Origin& bo = s.boundary->origin;
+      if (std::find(s.swept.begin(), s.swept.end(), perturbation) != s.swept.end())
+        p.add(bo,
+              "boundary.members: the sweep also sweeps solver.perturbation; the members of "
+              "each evaluation are its values (drop one of the two)");
+      if (s.ensemble.members > 0)
+        p.add(bo,
+              "boundary.members: the study also has an ensemble: key; the members of a "
+              "boundary study are given by boundary.members alone (drop ensemble:)");
+      if (s.base.solver.perturbation != 0) {
+        const Origin* o = base.origin("solver.perturbation");
+        p.add(bo, fmt::format("boundary.members: solver.perturbation is also set to {}{}; the "
+                              "members of each evaluation are its values 0..{} (drop the set)",
+                              s.base.solver.perturbation, o ? " at " + o->place() : "",
+                              s.boundary->members - 1));
+      }
+      if (std::find(s.swept.begin(), s.swept.end(), perturbation) == s.swept.end())
+        s.swept.push_back(perturbation);
+    }
     // No other block: one design point, the base case.
     if (s.blocks.empty())
       s.blocks.push_back(
@@ -1123,10 +1145,12 @@ Study parse_study(std::string yaml_text, const std::string& path, std::span<cons
   if (n > max_jobs)
     p.add(at(sweep, path), fmt::format("the study has {}{} jobs, more than --max-jobs {}",
                                        n == kTooMany ? "over " : "", n, max_jobs));
-  else if (s.boundary && saturating_mul(n, s.boundary->max_evaluations()) > max_jobs)
+  else if (s.boundary && saturating_mul(n, s.boundary->max_jobs()) > max_jobs)
     p.add(s.boundary->origin,
-          fmt::format("the study's {} design points need up to {} evaluations each, more than "
-                      "--max-jobs {} jobs", n, s.boundary->max_evaluations(), max_jobs));
+          fmt::format("the study's {} design points need up to {} jobs each ({} evaluations of "
+                      "{} members), more than --max-jobs {} jobs",
+                      n, s.boundary->max_jobs(), s.boundary->max_evaluations(), s.boundary->members,
+                      max_jobs));
   p.throw_if_any();
   return s;
 }

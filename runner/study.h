@@ -19,7 +19,8 @@
 //     - boundary: {key: K, range: [a, b], scale: log|linear, criterion: converged |
 //                  {metric: M, above: X} | {metric: M, below: X}, tol: T, members: 1}
 //                  # at most one: the other blocks are then design points, each searched
-//                  # along K by bisection (runner/boundary.h)
+//                  # along K by bisection (runner/boundary.h); members M (odd): each
+//                  # evaluation is M jobs, solver.perturbation 0..M-1, the majority decides
 //   ensemble: {members: M, first: K}   # optional: every design point runs as members
 //                                      # solver.perturbation = K..K+M-1 (K defaults to 0)
 //   timeseries: {every: 100, channels: [torque_out, ...]}   # optional
@@ -86,7 +87,7 @@ struct BoundarySpec {
   enum class Test { is_one, above, below } test = Test::is_one;
   double threshold = 0;          // for above / below
   double tol = 0;                // stop width: absolute (linear) or relative (log)
-  int members = 1;
+  int members = 1;               // odd: each evaluation is members jobs, the majority decides
   Origin origin;
   // Widths in the search's scale: high - low or ln(high / low), and tol or ln(1 + tol).
   double range_in_scale() const;
@@ -94,6 +95,8 @@ struct BoundarySpec {
   // Bisections after the two ends: the smallest k with range / 2^k <= tol.
   int bisections() const;
   int max_evaluations() const { return 2 + bisections(); }
+  // The jobs of a design point: members of every evaluation.
+  long long max_jobs() const { return static_cast<long long>(max_evaluations()) * members; }
 };
 
 struct TimeseriesRequest {

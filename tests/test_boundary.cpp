@@ -8,6 +8,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -45,7 +46,7 @@ BoundarySpec spec(double low, double high, double tol, bool log) {
 BoundarySearch search_step(const BoundarySpec& s, double threshold) {
   BoundarySearch b(s);
   for (int guard = 0; !b.finished() && guard < 100; ++guard)
-    b.record(b.next().at(0) >= threshold ? 1.0 : 0.0);
+    b.record({b.next().at(0) >= threshold ? 1.0 : 0.0});
   return b;
 }
 
@@ -90,7 +91,7 @@ TEST(BoundarySearch, AMetricOutsideItsBracketsEndsValuesIsNotMonotone) {
     BoundarySearch b(s);
     while (!b.finished()) {
       const double x = b.next().at(0);
-      b.record(bump && x > 0.4 && x < 0.6 ? 20.0 : 10.0 * x);
+      b.record({bump && x > 0.4 && x < 0.6 ? 20.0 : 10.0 * x});
     }
     return b;
   };
@@ -123,11 +124,12 @@ class BoundaryStudy : public ::testing::Test {
   // Two design points (damping 200 and 300), each searched along failure.penetration over
   // short runs whose metrics window is the whole run: a run converges exactly when
   // failure.penetration is at least its peak penetration.
-  std::string study(const std::string& block = kBlock, double t_end = 0.02) {
+  std::string study(const std::string& block = kBlock, double t_end = 0.02,
+                    const std::string& grid = "{contact.damping: [200, 300]}") {
     const fs::path p = dir_ / "pen.yaml";
     std::ofstream(p) << "study: pen\ncase: cases/paper.yaml\n"
                      << fmt::format("set: {{solver.t_end: {0}, metrics.window: [0, {0}]}}\n", t_end)
-                     << "sweep:\n  - grid: {contact.damping: [200, 300]}\n"
+                     << "sweep:\n  - grid: " << grid << "\n"
                      << block;
     return p.string();
   }
@@ -153,12 +155,13 @@ class BoundaryStudy : public ::testing::Test {
     return std::stoll(rows(path, sql).at(0));
   }
   // The peak penetration of one uninterrupted run at this damping (cyclo simulate).
-  double peak_penetration(double damping) {
-    const std::string out = (dir_ / fmt::format("sim{}", damping)).string();
+  // Member k of an ensemble: solver.perturbation = k.
+  double peak_penetration(double damping, int member = 0) {
+    const std::string out = (dir_ / fmt::format("sim{}-{}", damping, member)).string();
     const test::Output o =
         cyclo(fmt::format("simulate {} --set solver.t_end=0.02 --set metrics.window=[0,0.02] --set "
-                          "contact.damping={} -q -o {}",
-                          (dir_ / "cases/paper.yaml").string(), damping, out));
+                          "contact.damping={} --set solver.perturbation={} -q -o {}",
+                          (dir_ / "cases/paper.yaml").string(), damping, member, out));
     EXPECT_EQ(o.code, 0) << o.out;
     const std::string json = test::read_text(out + "/metrics.json");
     double peak = 0;
@@ -342,9 +345,16 @@ TEST_F(BoundaryStudy, BadBlocksAreRefusedWithTheirPlace) {
        "pen.yaml:8:14: boundary.range: scale log needs positive ends"},
       {head +
            "solver.dt\n      range: [1.0e-6, 1.0e-5]\n      criterion: converged\n      tol: 0.1\n"
-           "      members: 5\n",
-       "pen.yaml:11:16: boundary.members: ensembles (members > 1) need the case key "
-       "solver.perturbation"},
+           "      members: 2\n",
+       "pen.yaml:11:16: boundary.members: expected an odd whole number from 1 to 1001"},
+      {head +
+           "solver.dt\n      range: [1.0e-6, 1.0e-5]\n      criterion: converged\n      tol: 0.1\n"
+           "      members: 0\n",
+       "pen.yaml:11:16: boundary.members: expected an odd whole number from 1 to 1001"},
+      {head +
+           "solver.dt\n      range: [1.0e-6, 1.0e-5]\n      criterion: converged\n      tol: 0.1\n"
+           "      members: 3\nensemble: {members: 3}\n",
+       "pen.yaml:6:5: boundary.members: the study also has an ensemble: key"},
       {head +
            "contact.damping\n      range: [100, 300]\n      criterion: converged\n      tol: 1\n",
        "pen.yaml:5:5: contact.damping is searched by the boundary block at"},
@@ -371,4 +381,111 @@ TEST_F(BoundaryStudy, ExpandListsTheDesignPointsAndTheBound) {
             std::string::npos)
       << o.out;
   EXPECT_EQ(bound(1e-7, 1e-4, 0.01, true), 12);
+}
+
+TEST(BoundarySearch, AnEvaluationOfMembersHoldsWhenMostOfThemHold) {
+  BoundarySpec s = spec(1e-6, 1e-4, 0.01, true);
+  s.members = 3;
+  EXPECT_TRUE(majority_holds(s, {1.0, 0.0, 1.0}));
+  EXPECT_FALSE(majority_holds(s, {1.0, 0.0, 0.0}));
+  EXPECT_FALSE(majority_holds(s, {1.0, std::nullopt, 0.0}));  // undefined: does not hold
+  EXPECT_TRUE(majority_holds(s, {std::nullopt, 1.0, 1.0}));
+  // Three members whose thresholds differ: the search brackets their median.
+  const double thresholds[] = {3.3e-6, 3.1e-6, 3.2e-6};
+  BoundarySearch b(s);
+  while (!b.finished()) {
+    const double x = b.next().at(0);
+    b.record({x >= thresholds[0] ? 1.0 : 0.0, x >= thresholds[1] ? 1.0 : 0.0,
+              x >= thresholds[2] ? 1.0 : 0.0});
+  }
+  EXPECT_EQ(b.outcome(), BoundaryOutcome::found);
+  EXPECT_LT(b.low(), 3.2e-6);
+  EXPECT_GE(b.high(), 3.2e-6);
+  EXPECT_LE(std::log(b.high() / b.low()), std::log1p(0.01) * (1 + 1e-9));
+}
+
+// members: 3 — each evaluation is solver.perturbation 0, 1, 2 at job indices
+// (d * E + e) * 3 + k, and the criterion holds where it holds for two of the three: the
+// bracket holds the median of the members' own peak penetrations.
+TEST_F(BoundaryStudy, MembersBracketTheMedianOfTheirPeaksAtAnyThreadCount) {
+  const std::string block = std::string(kBlock) + "      members: 3\n";
+  const std::string s = study(block, 0.02, "{contact.damping: [200]}");
+  const test::Output o = cyclo("run " + s + " --db " + db("j2.db") + " -j 2");
+  ASSERT_EQ(o.code, 0) << o.out;
+  const int most = bound(1e-7, 1e-4, 0.01, true);  // evaluations (points), 12
+  std::vector<double> peaks;
+  for (int k = 0; k < 3; ++k) peaks.push_back(peak_penetration(200, k));
+  std::vector<double> sorted = peaks;
+  std::sort(sorted.begin(), sorted.end());
+  const double median = sorted[1];
+  const auto b = rows(db("j2.db"),
+                      "SELECT low, high, criterion_low, criterion_high, evaluations, "
+                      "outcome FROM b_pen");
+  ASSERT_EQ(b.size(), 1u);
+  double low = 0, high = 0;
+  int c_low = 0, c_high = 0, evaluations = 0;
+  char outcome[32] = {};
+  ASSERT_EQ(std::sscanf(b[0].c_str(), "%lf|%lf|%d|%d|%d|%31s", &low, &high, &c_low, &c_high,
+                        &evaluations, outcome),
+            6)
+      << b[0];
+  SCOPED_TRACE(fmt::format("peaks {:.17g} {:.17g} {:.17g} in [{}, {}]", peaks[0], peaks[1],
+                           peaks[2], low, high));
+  EXPECT_LT(low, median);
+  EXPECT_GE(high, median);
+  EXPECT_EQ(c_low, 0);
+  EXPECT_EQ(c_high, 1);
+  EXPECT_LE(std::log(high / low), std::log1p(0.01) * (1 + 1e-9));
+  EXPECT_EQ(std::string(outcome), "found");
+  EXPECT_LE(evaluations, most);
+  // b_pen counts points; v_pen holds their 3 members each, member k at index e * 3 + k.
+  EXPECT_EQ(rows(db("j2.db"), "PRAGMA table_info(b_pen)").size(), 9u);  // as with members: 1
+  EXPECT_EQ(count(db("j2.db"), "SELECT count(*) FROM v_pen WHERE status IN ('done', 'diverged')"),
+            3 * evaluations);
+  EXPECT_LE(count(db("j2.db"), "SELECT count(*) FROM jobs"), 3 * most);
+  EXPECT_EQ(count(db("j2.db"), "SELECT count(*) FROM v_pen WHERE solver_perturbation != idx % 3"),
+            0);
+  EXPECT_EQ(count(db("j2.db"), "SELECT count(DISTINCT failure_penetration) FROM v_pen"),
+            evaluations);
+  EXPECT_EQ(count(db("j2.db"), "SELECT max(idx) FROM v_pen"), 3 * evaluations - 1);
+  ASSERT_EQ(cyclo("run " + s + " --db " + db("j1.db") + " -j 1").code, 0);
+  const std::string all_b = "SELECT * FROM b_pen ORDER BY point";
+  const std::string all_v =
+      "SELECT idx, job, status, solver_perturbation, failure_penetration, converged, "
+      "penetration_int_peak, penetration_ext_peak FROM v_pen ORDER BY idx";
+  EXPECT_EQ(rows(db("j1.db"), all_b), rows(db("j2.db"), all_b));
+  EXPECT_EQ(rows(db("j1.db"), all_v), rows(db("j2.db"), all_v));
+  // Run again: everything is stored, nothing is simulated.
+  const auto finished = rows(db("j1.db"), "SELECT hash, finished FROM jobs ORDER BY hash");
+  const test::Output again = cyclo("run " + s + " --db " + db("j1.db") + " -j 2");
+  EXPECT_EQ(again.code, 0) << again.out;
+  EXPECT_NE(again.out.find("nothing to run"), std::string::npos) << again.out;
+  EXPECT_EQ(rows(db("j1.db"), "SELECT hash, finished FROM jobs ORDER BY hash"), finished);
+
+  // Member 0 of an evaluation is the job members: 1 runs there (the same id).
+  ASSERT_EQ(cyclo("run " + study(kBlock, 0.02, "{contact.damping: [200]}") + " --db " +
+                  db("one.db") + " -j 2")
+                .code,
+            0);
+  EXPECT_EQ(rows(db("j2.db"), "SELECT job FROM v_pen WHERE idx IN (0, 3) ORDER BY idx"),
+            rows(db("one.db"), "SELECT job FROM v_pen WHERE idx IN (0, 1) ORDER BY idx"));
+}
+
+TEST_F(BoundaryStudy, MembersWithAnotherSourceOfPerturbationsAreRefused) {
+  const std::string block = std::string(kBlock) + "      members: 3\n";
+  const test::Output swept =
+      cyclo("run " + study(block, 0.02, "{contact.damping: [200], solver.perturbation: [0, 1]}") +
+            " --db " + db());
+  EXPECT_EQ(swept.code, 2) << swept.out;
+  EXPECT_NE(swept.out.find("pen.yaml:6:5: boundary.members: the sweep also sweeps "
+                           "solver.perturbation"),
+            std::string::npos)
+      << swept.out;
+  const test::Output set =
+      cyclo("run " + study(block) + " --db " + db() + " --set solver.perturbation=1");
+  EXPECT_EQ(set.code, 2) << set.out;
+  EXPECT_NE(set.out.find("pen.yaml:6:5: boundary.members: solver.perturbation is also set to 1"),
+            std::string::npos)
+      << set.out;
+  EXPECT_FALSE(fs::exists(db()));
 }
