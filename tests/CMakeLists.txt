@@ -42,7 +42,7 @@ set_tests_properties(plot PROPERTIES TIMEOUT 300 LABELS python
 # preset's own cyclo (two real nightly runs); the README's Python example.
 add_test(NAME report COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_report.py
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-set_tests_properties(report PROPERTIES TIMEOUT 300 LABELS python
+set_tests_properties(report PROPERTIES TIMEOUT 900 LABELS "python;slow"
                      ENVIRONMENT "CYCLO_EXE=$<TARGET_FILE:cyclo>")
 
 # The nightly study against its golden file: cross-machine reproducibility (MODEL.md §9).
