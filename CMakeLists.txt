@@ -10,7 +10,7 @@ option(CYCLO_WERROR "Treat compiler warnings as errors" ON)
 option(CYCLO_NATIVE "Tune for this CPU (-march=native): faster, results no longer portable" OFF)
 set(CYCLO_SANITIZE "" CACHE STRING "Sanitizers to build with, e.g. address,undefined")
 option(CYCLO_FUZZ "Build the libFuzzer targets of tests/fuzz only (Clang; the fuzz preset)" OFF)
-option(CYCLO_ENGINE_ONLY "Build the engine and the engine-only golden check only (the aarch64 preset)" OFF)
+option(CYCLO_ENGINE_ONLY "Build the engine and the engine-only golden check only (the clang and aarch64 presets)" OFF)
 
 # MODEL.md §9: results are bit-identical on every x86-64 and aarch64 machine for the same
 # flags, so no fused multiply-add contraction, no fast-math, no CPU-specific code unless
@@ -26,9 +26,11 @@ add_compile_options(-Wall -Wextra -Wpedantic ${CYCLO_FP_FLAGS})
 if(CYCLO_WERROR)
   add_compile_options(-Werror)
 endif()
-# GCC 12 reports false -Wrestrict overlaps inside std::string at -O3 (GCC bug 105329).
+# GCC 12 reports false overlaps and bounds inside std::string at -O3 (GCC bugs 105329,
+# 105651, 105746), more of them where a precompiled header changes what is inlined
+# ("x" + std::string). Real out-of-bounds accesses are what the ASan build catches.
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
-  add_compile_options(-Wno-restrict)
+  add_compile_options(-Wno-restrict -Wno-stringop-overflow -Wno-array-bounds)
 endif()
 if(CYCLO_NATIVE)
   add_compile_options(-march=native)

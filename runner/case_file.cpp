@@ -214,7 +214,10 @@ std::string number_json(double x) { return fmt::format("{}", x); }
 
 std::string numbers_json(const std::vector<double>& v) {
   std::string out = "[";
-  for (size_t i = 0; i < v.size(); ++i) out += (i ? "," : "") + number_json(v[i]);
+  for (size_t i = 0; i < v.size(); ++i) {
+    if (i) out += ',';
+    out += number_json(v[i]);
+  }
   return out + "]";
 }
 
@@ -530,7 +533,10 @@ const Case& CaseBuilder::check() {
   }
   if (!problems_.empty()) {
     std::string all;
-    for (const auto& p : problems_) all += (all.empty() ? "" : "\n") + p;
+    for (const auto& p : problems_) {
+      if (!all.empty()) all += '\n';
+      all += p;
+    }
     throw InputError(all);
   }
   return case_;

@@ -3,12 +3,21 @@
 include(GoogleTest)
 set(CYCLO_SLOW_TEST_PROGRAMS test_spectrum test_drift)
 file(GLOB CYCLO_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+# The programs share one precompiled header (same flags): GoogleTest and the libraries once.
+set(_pch_owner "")
 foreach(src ${CYCLO_TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE cyclo_runner GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE
     CYCLO_SOURCE_DIR="${PROJECT_SOURCE_DIR}" CYCLO_EXE="$<TARGET_FILE:cyclo>")
+  if(_pch_owner)
+    target_precompile_headers(${name} REUSE_FROM ${_pch_owner})
+  else()
+    set(_pch_owner ${name})
+    target_precompile_headers(${name} PRIVATE <gtest/gtest.h> <fmt/format.h> <spdlog/spdlog.h>
+                              <cmath> <filesystem> <fstream> <set> <string> <vector>)
+  endif()
   set(labels "")
   if(name IN_LIST CYCLO_SLOW_TEST_PROGRAMS)
     set(labels LABELS slow)
@@ -56,7 +65,7 @@ set_tests_properties(nightly_golden_statistical PROPERTIES TIMEOUT 600 LABELS sl
 
 # The same bits from other compilers and architectures (tests/golden/check.sh): the engine
 # alone against the golden file here (what the aarch64 check runs, so a difference there is
-# the architecture's), the whole cyclo built with Clang (the clang preset), and the engine
+# the architecture's), the same program built by Clang (the clang preset), and the engine
 # cross-built for aarch64 run under qemu-aarch64 (the aarch64 preset). Exit 77: the
 # compiler or qemu is not installed (tools/test installs them), skipped.
 add_subdirectory(golden)

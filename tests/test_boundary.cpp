@@ -146,7 +146,7 @@ class BoundaryStudy : public ::testing::Test {
     while (q.step()) {
       std::string row;
       for (int i = 0; i < q.columns(); ++i)
-        row += (i ? "|" : "") + (q.is_null(i) ? std::string("NULL") : q.text(i));
+        row += std::string(i ? "|" : "") + (q.is_null(i) ? std::string("NULL") : q.text(i));
       out.push_back(row);
     }
     return out;

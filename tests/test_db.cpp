@@ -709,7 +709,7 @@ std::vector<std::string> rows(sql::Connection& c, const std::string& query) {
   while (q.step()) {
     std::string row;
     for (int i = 0; i < q.columns(); ++i)
-      row += (i ? "|" : "") + (q.type(i) == SQLITE_FLOAT ? fmt::format("{}", q.real(i)) : q.text(i));
+      row += std::string(i ? "|" : "") + (q.type(i) == SQLITE_FLOAT ? fmt::format("{}", q.real(i)) : q.text(i));
     out.push_back(row);
   }
   return out;

@@ -438,7 +438,7 @@ TEST(Export, AReadOnlyDatabaseIsFoundByAnyPathSpelling) {
   fs::permissions(ro, fs::perms::owner_read | fs::perms::owner_exec | fs::perms::group_read |
                           fs::perms::group_exec | fs::perms::others_read | fs::perms::others_exec);
   const std::string cyclo =
-      (as_nobody ? "runuser -u nobody -- " : "") + std::string(CYCLO_EXE) + " status --db ";
+      std::string(as_nobody ? "runuser -u nobody -- " : "") + CYCLO_EXE + " status --db ";
   for (const std::string& db : {"/" + ro + "/r.db", "/" + ro + "//./r.db", ro + "/../" +
                                fs::path(ro).filename().string() + "/r.db"}) {
     const test::Output o = test::run_shell(cyclo + test::shell_quote(db));

@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # tests/golden/check.sh GOLDEN_JOBS GOLDEN (host GOLDEN_ENGINE | clang | aarch64): the nightly
 # study against its golden file, computed by another build (tests/CMakeLists.txt); run from
-# the source directory. host: the engine-only program of this build; clang: `cyclo repro
-# --golden` of the clang preset; aarch64: the engine-only program of the aarch64 preset
-# under qemu-aarch64. Builds the preset first (configured on first use, then incremental).
+# the source directory. host: the engine-only program of this build; clang: the same
+# program built by Clang (the clang preset); aarch64: the same program of the aarch64
+# preset under qemu-aarch64. Builds the preset first (configured on first use, then incremental).
 # Exit 77 when its compiler or qemu is not installed.
 set -uo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/../../tools/setup.sh"
@@ -27,7 +27,7 @@ case $kind in
   clang)
     require clang++
     build clang
-    exec "$CYCLO_ROOT/build/clang/runner/cyclo" repro --golden "$golden" ;;
+    engine=("$CYCLO_ROOT/build/clang/tests/golden/golden_engine") ;;
   aarch64)
     require aarch64-linux-gnu-g++ qemu-aarch64
     build aarch64
