@@ -81,17 +81,11 @@ Plan::Plan(const Study& study, const PlanOptions& options)
 
 bool Plan::next(size_t batch, const Linker& link, std::vector<PlannedJob>& out) {
   if (done_) return false;
-  // The walk is sequential (repeats are found in order); the jobs' texts and ids are not.
+  // The walk finds the repeats in order; the jobs' cases, texts and ids are made on two threads.
   std::vector<Job> walked;
-  walked.reserve(batch);
-  Job job;
-  while (walked.size() < batch) {
-    if (!sequence_.next(job)) {
-      done_ = true;
-      break;
-    }
-    if (job.index % options_.shards != options_.shard) continue;
-    walked.push_back(job);
+  while (!done_ && walked.size() < batch) {
+    done_ = !sequence_.next(batch - walked.size(), walked);
+    std::erase_if(walked, [&](const Job& j) { return j.index % options_.shards != options_.shard; });
   }
   const long n = static_cast<long>(walked.size());
   std::vector<JobLink> links(walked.size());

@@ -42,7 +42,10 @@ class Problems {
   void throw_if_any() const {
     if (list_.empty()) return;
     std::string all;
-    for (const auto& p : list_) all += (all.empty() ? "" : "\n") + p;
+    for (const auto& p : list_) {
+      if (!all.empty()) all += '\n';
+      all += p;
+    }
     throw InputError(all);
   }
 
@@ -1156,44 +1159,75 @@ Study parse_study(std::string yaml_text, const std::string& path, std::span<cons
 }
 
 bool JobSequence::next(Job& job) {
+  std::vector<Job> one;
+  next(1, one);
+  if (one.empty()) return false;
+  job = std::move(one.front());
+  return true;
+}
+
+// The repeats are found in order (the first of equal cases is the job); making and
+// validating the cases, most of a large dry run's time, is not.
+bool JobSequence::next(size_t n, std::vector<Job>& out) {
   const long long members = study_.members();
-  while (block_ < study_.blocks.size()) {
-    const SweepBlock& b = study_.blocks[block_];
-    if (local_ >= saturating_mul(b.size(), members)) {
-      ++block_, local_ = 0;
-      continue;
-    }
-    const long long j = local_++;
-    job.value = study_.base;
-    apply_job(study_, b, j, job.value);
-    if (!seen_.insert(case_fingerprint(job.value)).second) {
-      ++repeats_;
-      continue;
-    }
-    const auto problems = validate(job.value);
-    if (!problems.empty()) {
-      // A bound broken by the combination is reported at the first value this job sweeps.
-      std::string values;
-      for (const auto& [key, value] : job_parameters(study_, job.value))
-        values += fmt::format("{}{} = {}", values.empty() ? "" : ", ", key, value);
-      std::string all;
-      for (const auto& prob : problems) {
-        const int k = key_index(prob.key);
-        const bool swept = std::find(study_.swept.begin(), study_.swept.end(), k) != study_.swept.end();
-        const Origin o = origin_in_block(b, j / members, swept ? k : study_.swept.front());
-        all += (all.empty() ? "" : "\n") + o.prefix() +
-               fmt::format("{}: {} (in job {}: {})", prob.key, prob.message, unique_, values);
+  const size_t wanted = out.size() + n;
+  std::vector<Job> made;
+  std::vector<std::pair<uint64_t, uint64_t>> fingerprints;
+  std::vector<std::vector<CaseProblem>> problems;
+  while (out.size() < wanted) {
+    made.clear();
+    while (made.size() < wanted - out.size() && block_ < study_.blocks.size()) {
+      if (local_ >= saturating_mul(study_.blocks[block_].size(), members)) {
+        ++block_, local_ = 0;
+        continue;
       }
-      throw InputError(all);
+      Job& job = made.emplace_back();
+      job.block = static_cast<int>(block_);
+      job.local = local_++;
     }
-    job.index = unique_++;
-    if (j % members == 0) ++points_;  // a design point's first member (repeated together)
-    job.point = points_ - 1;
-    job.block = static_cast<int>(block_);
-    job.local = j;
-    return true;
+    if (made.empty()) return false;
+    const long count = static_cast<long>(made.size());
+    fingerprints.resize(made.size());
+    problems.assign(made.size(), {});
+#pragma omp parallel for schedule(static) num_threads(2) if (count >= 1024)
+    for (long i = 0; i < count; ++i) {
+      Job& job = made[static_cast<size_t>(i)];
+      job.value = study_.base;
+      apply_job(study_, study_.blocks[static_cast<size_t>(job.block)], job.local, job.value);
+      fingerprints[static_cast<size_t>(i)] = case_fingerprint(job.value);
+      problems[static_cast<size_t>(i)] = validate(job.value);
+    }
+    for (size_t i = 0; i < made.size(); ++i) {
+      Job& job = made[i];
+      if (!seen_.insert(fingerprints[i]).second) {
+        ++repeats_;
+        continue;
+      }
+      if (!problems[i].empty()) throw_invalid(job, problems[i]);
+      job.index = unique_++;
+      if (job.local % members == 0) ++points_;  // a design point's first member (repeated together)
+      job.point = points_ - 1;
+      out.push_back(std::move(job));
+    }
   }
-  return false;
+  return block_ < study_.blocks.size();
+}
+
+// A bound broken by the combination is reported at the first value this job sweeps.
+void JobSequence::throw_invalid(const Job& job, const std::vector<CaseProblem>& problems) const {
+  const SweepBlock& b = study_.blocks[static_cast<size_t>(job.block)];
+  std::string values;
+  for (const auto& [key, value] : job_parameters(study_, job.value))
+    values += fmt::format("{}{} = {}", values.empty() ? "" : ", ", key, value);
+  std::string all;
+  for (const auto& prob : problems) {
+    const int k = key_index(prob.key);
+    const bool swept = std::find(study_.swept.begin(), study_.swept.end(), k) != study_.swept.end();
+    const Origin o = origin_in_block(b, job.local / study_.members(), swept ? k : study_.swept.front());
+    if (!all.empty()) all += '\n';
+    all += o.prefix() + fmt::format("{}: {} (in job {}: {})", prob.key, prob.message, unique_, values);
+  }
+  throw InputError(all);
 }
 
 Case JobSequence::job_at(int block, long long local) const {

@@ -165,12 +165,16 @@ class JobSequence {
  public:
   explicit JobSequence(const Study& study) : study_(study) {}
   bool next(Job& job);
+  // Appends the next n unique jobs (fewer at the end) to out, the same as n calls of
+  // next(Job&) but made and validated on two threads; false once the sequence is over.
+  bool next(size_t n, std::vector<Job>& out);
   long long repeats() const { return repeats_; }  // jobs skipped as repeats so far
   long long unique() const { return unique_; }    // jobs given so far
   // The case of a job next() gave, from its block and local index (validated then).
   Case job_at(int block, long long local) const;
 
  private:
+  [[noreturn]] void throw_invalid(const Job& job, const std::vector<CaseProblem>& problems) const;
   const Study& study_;
   size_t block_ = 0;
   long long local_ = 0;
