@@ -3,6 +3,7 @@
 #include <Eigen/LU>  // Matrix3d::inverse
 #include <cassert>
 #include <cmath>
+#include <vector>  // std::erase_if
 #include <stdexcept>
 
 #include "engine/detmath.h"
@@ -84,16 +85,13 @@ Multibody::Multibody(std::vector<BodyInertia> bodies, std::vector<Joint> joints,
   std::vector<char> seen(n_nodes, 0), grounded(n_nodes, 0);
   for (int g : ground_node)
     if (g >= 0) grounded[g] = 1;
-  std::vector<int> queue, tree(n_nodes, -1);
-  int trees = 0;
+  std::vector<int> queue;
   auto grow = [&](int root) {
     size_t head = queue.size();
     queue.push_back(root);
     seen[root] = 1;
-    const int id = trees++;
     for (; head < queue.size(); ++head) {
       const int v = queue[head];
-      tree[v] = id;
       for (int u : adjacent[v]) {
         if (u == nodes_[v].parent) continue;
         if (seen[u] || grounded[u])
@@ -119,22 +117,73 @@ Multibody::Multibody(std::vector<BodyInertia> bodies, std::vector<Joint> joints,
       for (const Entry& e : rows_[r].entry)
         if (e.body == body) node.edge_offsets.push_back(e.offset);
   }
-  // A tree is static when none of its joints has an arm that turns with a body.
-  std::vector<char> varying(trees, 0);
-  for (int i = nb; i < n_nodes; ++i)
-    for (int r : nodes_[i].rows) {
+  // Sleeves (a body without children on one revolute joint at its centre) are eliminated in
+  // closed form, outside the tree: their body follows the joint's point, a_xy = gamma + G a_P
+  // with G = [I2, perp(w)] on the parent P (w its arm; nothing for the ground), so that P
+  // sees the mass m G^T G and the force G^T (F_xy - m gamma), and lambda = m a_xy - F_xy.
+  std::vector<int> children(n_nodes, 0);
+  for (const Node& node : nodes_)
+    if (node.parent >= 0) ++children[node.parent];
+  std::vector<char> sleeve(n_nodes, 0);
+  for (int b = 0; b < nb; ++b) {
+    const int node = nodes_[b].parent;
+    if (children[b] != 0 || node < 0 || nodes_[node].rows.size() != 2) continue;
+    const int ji = rows_[nodes_[node].rows[0]].joint;
+    const Joint& j = joints_[ji];
+    if (j.kind != JointKind::revolute || j.child != b || !j.child_point.isZero() ||
+        rows_[nodes_[node].rows[1]].joint != ji)
+      continue;
+    sleeves_.push_back({b, node, j.parent, static_cast<int>(ji),
+                        j.parent >= 0 && !j.parent_point.isZero()});
+    sleeve[b] = sleeve[node] = 1;
+  }
+  std::erase_if(order_, [&](int i) { return sleeve[i] != 0; });
+  // A block is fixed when none of its D entries turns with the body: the joint's point on
+  // the body is its centre (a ground point is global, a driver row is (0, 0, 1)).
+  coupling_fixed_.assign(n_nodes, 1);
+  for (int i = 0; i < n_nodes; ++i) {
+    if (nodes_[i].parent < 0) continue;
+    const int joint = nodes_[i].joint ? i : nodes_[i].parent;
+    const int body = nodes_[i].joint ? nodes_[i].parent : i;
+    for (int r : nodes_[joint].rows) {
       const Joint& j = joints_[rows_[r].joint];
       if (j.kind == JointKind::revolute &&
-          (!j.child_point.isZero() || (j.parent >= 0 && !j.parent_point.isZero())))
-        varying[tree[i]] = 1;
+          !(body == j.child ? j.child_point : j.parent_point).isZero())
+        coupling_fixed_[i] = 0;
     }
-  for (int i = 0; i < n_nodes; ++i) static_.push_back(!varying[tree[i]]);
+  }
+  pivot_fixed_.assign(n_nodes, 1);  // leaves first: a child is final before its parent
+  for (const Sleeve& sl : sleeves_)
+    if (sl.turning) pivot_fixed_[sl.parent] = 0;
+  for (int i : order_)
+    if (nodes_[i].parent >= 0 && !factor_fixed(i)) pivot_fixed_[nodes_[i].parent] = 0;
+  // The constant part of the elimination, in the order of factor().
   Scratch s(*this);
   const std::vector<double> q0(coordinates(), 0.0);
   jacobian(q0.data(), s);
-  factor(s, true);
-  static_pivot_ = s.pivot;
-  static_factor_ = s.factor;
+  base_pivot_.resize(n_nodes);
+  fixed_pivot_.resize(n_nodes);
+  fixed_factor_.resize(n_nodes);
+  for (int i = 0; i < n_nodes; ++i) {
+    if (!nodes_[i].joint) {
+      base_pivot_[i] = Eigen::Vector3d(mass_[3 * i], mass_[3 * i + 1], mass_[3 * i + 2]).asDiagonal();
+    } else {  // a joint's 0, padded to 3 x 3 with 1
+      base_pivot_[i].setZero();
+      for (size_t k = nodes_[i].rows.size(); k < 3; ++k) base_pivot_[i](k, k) = 1.0;
+    }
+  }
+  for (const Sleeve& sl : sleeves_)
+    if (sl.parent >= 0 && !sl.turning) add_sleeve_mass(sl, s, base_pivot_[sl.parent]);
+  for (int i : order_) {
+    const int p = nodes_[i].parent;
+    if (pivot_fixed_[i]) fixed_pivot_[i] = base_pivot_[i].inverse();
+    if (p >= 0 && factor_fixed(i)) {
+      const Eigen::Matrix3d h = coupling(i, s);
+      fixed_factor_[i].noalias() = fixed_pivot_[i] * h;
+      base_pivot_[p].noalias() -= h.transpose() * fixed_factor_[i];
+    }
+    if (!pivot_fixed_[i] || (p >= 0 && !coupling_fixed_[i])) varying_.push_back(i);
+  }
 }
 
 Multibody::Scratch::Scratch(const Multibody& mb)
@@ -216,34 +265,42 @@ void Multibody::gammas(const double* q, const double* v, std::span<const DriverM
   }
 }
 
-void Multibody::factor(Scratch& s, bool static_trees) const {
-  // The blocks of [M D^T; D 0]: a body's M, a joint's 0 (padded to 3 x 3 with 1), and each
-  // node's coupling H_(i, parent).
-  for (size_t i = 0; i < nodes_.size(); ++i) {
-    if (static_[i] != static_trees) continue;
-    const Node& node = nodes_[i];
-    if (!node.joint) {
-      s.pivot[i] = Eigen::Vector3d(mass_[3 * i], mass_[3 * i + 1], mass_[3 * i + 2]).asDiagonal();
-    } else {
-      s.pivot[i].setZero();
-      for (size_t k = node.rows.size(); k < 3; ++k) s.pivot[i](k, k) = 1.0;
-    }
-    if (node.parent < 0) continue;
-    Eigen::Matrix3d h = Eigen::Matrix3d::Zero();  // H_(joint, body)
-    for (size_t k = 0; k < node.edge_offsets.size(); ++k) {
-      const double* d = &s.jacobian[node.edge_offsets[k]];
-      h.row(k) << d[0], d[1], d[2];
-    }
-    s.coupling[i] = node.joint ? h : Eigen::Matrix3d(h.transpose());
+Eigen::Matrix3d Multibody::coupling(int i, const Scratch& s) const {
+  const Node& node = nodes_[i];
+  Eigen::Matrix3d h = Eigen::Matrix3d::Zero();  // H_(joint, body)
+  for (size_t k = 0; k < node.edge_offsets.size(); ++k) {
+    const double* d = &s.jacobian[node.edge_offsets[k]];
+    h.row(k) << d[0], d[1], d[2];
   }
-  // Leaves to roots: D_i = H_ii - sum over children c of H_(c,i)^T J_c, J_i = D_i^-1 H_(i,p).
-  for (int i : order_) {
-    if (static_[i] != static_trees) continue;
-    const Eigen::Matrix3d inverse = s.pivot[i].inverse();
-    s.pivot[i] = inverse;
+  return node.joint ? h : Eigen::Matrix3d(h.transpose());
+}
+
+void Multibody::add_sleeve_mass(const Sleeve& sl, const Scratch& s, Eigen::Matrix3d& pivot) const {
+  const double m = mass_[3 * sl.body];
+  const Eigen::Vector2d pp = perp(s.arm[2 * sl.joint + 1]);
+  const double mx = m * pp.x(), my = m * pp.y();
+  pivot(0, 0) += m, pivot(1, 1) += m;
+  pivot(0, 2) += mx, pivot(2, 0) += mx;
+  pivot(1, 2) += my, pivot(2, 1) += my;
+  pivot(2, 2) += mx * pp.x() + my * pp.y();
+}
+
+void Multibody::factor(Scratch& s) const {
+  // Leaves to roots: D_i = H_ii - sum over children c of H_(c,i)^T J_c, J_i = D_i^-1 H_(i,p),
+  // where the constant children's terms are in base_pivot_ already.
+  for (int i : varying_)
+    if (!pivot_fixed_[i]) s.pivot[i] = base_pivot_[i];
+  for (const Sleeve& sl : sleeves_)
+    if (sl.turning) add_sleeve_mass(sl, s, s.pivot[sl.parent]);
+  for (int i : varying_) {
+    if (!pivot_fixed_[i]) {
+      const Eigen::Matrix3d inverse = s.pivot[i].inverse();
+      s.pivot[i] = inverse;
+    }
     const int p = nodes_[i].parent;
-    if (p < 0) continue;
-    s.factor[i].noalias() = inverse * s.coupling[i];
+    if (p < 0 || factor_fixed(i)) continue;
+    s.coupling[i] = coupling(i, s);
+    s.factor[i].noalias() = (pivot_fixed_[i] ? fixed_pivot_[i] : s.pivot[i]) * s.coupling[i];
     s.pivot[p].noalias() -= s.coupling[i].transpose() * s.factor[i];
   }
 }
@@ -253,7 +310,7 @@ void Multibody::solve(const double* q, const double* v, std::span<const DriverMo
   assert(static_cast<int>(drivers.size()) == driver_count_);
   jacobian(q, s);
   gammas(q, v, drivers, s);
-  factor(s, false);
+  factor(s);
   // Right-hand side [F; gamma], per node.
   const int nb = bodies();
   for (int b = 0; b < nb; ++b)
@@ -274,11 +331,21 @@ void Multibody::solve(const double* q, const double* v, std::span<const DriverMo
 
 void Multibody::substitute(Scratch& s) const {
   auto pivot = [&](int i) -> const Eigen::Matrix3d& {
-    return static_[i] ? static_pivot_[i] : s.pivot[i];
+    return pivot_fixed_[i] ? fixed_pivot_[i] : s.pivot[i];
   };
   auto factor = [&](int i) -> const Eigen::Matrix3d& {
-    return static_[i] ? static_factor_[i] : s.factor[i];
+    return factor_fixed(i) ? fixed_factor_[i] : s.factor[i];
   };
+  // A sleeve's rhs (F; gamma) in x[body], x[node]: P gets G^T (F_xy - m gamma).
+  for (const Sleeve& sl : sleeves_) {
+    if (sl.parent < 0) continue;
+    const double m = mass_[3 * sl.body];
+    const Eigen::Vector3d& f = s.x[sl.body];
+    const Eigen::Vector3d& gamma = s.x[sl.node];
+    const double fx = f.x() - m * gamma.x(), fy = f.y() - m * gamma.y();
+    const Eigen::Vector2d pp = perp(s.arm[2 * sl.joint + 1]);
+    s.x[sl.parent] += Eigen::Vector3d(fx, fy, pp.x() * fx + pp.y() * fy);
+  }
   for (int i : order_) {  // L y = b
     const int p = nodes_[i].parent;
     if (p >= 0) s.x[p].noalias() -= factor(i).transpose() * s.x[i];
@@ -290,12 +357,25 @@ void Multibody::substitute(Scratch& s) const {
     const int p = nodes_[i].parent;
     if (p >= 0) s.x[i].noalias() -= factor(i) * s.x[p];
   }
+  // The sleeves' accelerations, and -lambda, from their parents'.
+  for (const Sleeve& sl : sleeves_) {
+    const double m = mass_[3 * sl.body];
+    Eigen::Vector3d& x = s.x[sl.body];
+    Eigen::Vector3d& y = s.x[sl.node];
+    Eigen::Vector2d a(y.x(), y.y());  // gamma
+    if (sl.parent >= 0) {
+      const Eigen::Vector3d& ap = s.x[sl.parent];
+      a += Eigen::Vector2d(ap.x(), ap.y()) + perp(s.arm[2 * sl.joint + 1]) * ap.z();
+    }
+    y.x() = x.x() - m * a.x(), y.y() = x.y() - m * a.y();
+    x = Eigen::Vector3d(a.x(), a.y(), x.z() / mass_[3 * sl.body + 2]);
+  }
 }
 
 // The smallest mass-weighted correction dx with D dx = r: [M D^T; D 0][dx; mu] = [0; r],
 // the factorisation of eq. 2's matrix at q (after jacobian()), r per row in s.gamma.
 void Multibody::correct(double* x, Scratch& s) const {
-  factor(s, false);
+  factor(s);
   const int nb = bodies();
   for (int b = 0; b < nb; ++b) s.x[b].setZero();
   for (size_t i = nb; i < nodes_.size(); ++i) {

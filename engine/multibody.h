@@ -12,7 +12,9 @@
 // internal sleeves); eliminating every tree from its leaves to its root causes no fill-in,
 // so the work is a few 3 x 3 block operations per node. A body's ground joints (revolute
 // to ground, driver) form one node, the root of its tree. The structure is found once at
-// build; a solve allocates nothing.
+// build, and so is every block and factor that does not depend on the state (M, the D
+// entries of arms of zero, and what follows from them alone): a solve factors only what
+// turns with a body, and allocates nothing.
 #pragma once
 
 #include <Eigen/Core>
@@ -66,6 +68,8 @@ class Multibody {
   // First row of joint j in lambda and in residual().
   int joint_row(int j) const { return joint_row_[j]; }
   int driver_count() const { return driver_count_; }
+  const std::vector<Joint>& joints() const { return joints_; }
+  Stabilisation stabilisation() const { return stab_; }
 
   // Per-solve storage, sized once.
   struct Scratch {
@@ -116,13 +120,26 @@ class Multibody {
                                     // edge's body (offset into Scratch::jacobian)
   };
 
+  // A body eliminated in closed form (multibody.cpp).
+  struct Sleeve {
+    int body, node;  // its body and its joint's node
+    int parent;      // body, -1 = ground
+    int joint;
+    bool turning;    // its point on the parent turns with it
+  };
+
   void rotations(const double* q, Scratch& s) const;
   Eigen::Vector2d arm(const Scratch& s, int body, const Eigen::Vector2d& u) const;
   void jacobian(const double* q, Scratch& s) const;
   // gamma of every row, with stabilisation (after jacobian()).
   void gammas(const double* q, const double* v, std::span<const DriverMotion> d, Scratch& s) const;
-  // The blocks of the nodes of static (or of varying) trees, then their factorisation.
-  void factor(Scratch& s, bool static_trees) const;
+  // The varying blocks and their factorisation (after jacobian()).
+  void factor(Scratch& s) const;
+  // Adds a sleeve's m G^T G to its parent's pivot (after jacobian()).
+  void add_sleeve_mass(const Sleeve& sl, const Scratch& s, Eigen::Matrix3d& pivot) const;
+  // H_(i, parent) from the D entries in s.jacobian.
+  Eigen::Matrix3d coupling(int i, const Scratch& s) const;
+  bool factor_fixed(int i) const { return pivot_fixed_[i] && coupling_fixed_[i]; }
   // Solves the factored system for the right-hand side in s.x (per node), in place.
   void substitute(Scratch& s) const;
   // Adds to x (coordinates) the correction of project() for the row targets in s.gamma.
@@ -136,11 +153,17 @@ class Multibody {
   std::vector<int> rotating_;  // bodies carrying an off-centre joint point
   std::vector<Node> nodes_;    // bodies first, then joint nodes
   std::vector<int> order_;     // elimination order: every node before its parent
-  // Trees whose Jacobian does not depend on the state (a body pinned at its centre) are
-  // factored once, here.
-  std::vector<char> static_;                    // (nodes) 1 in a static tree
-  std::vector<Eigen::Matrix3d> static_pivot_;   // (nodes) D_i^-1 of static nodes
-  std::vector<Eigen::Matrix3d> static_factor_;  // (nodes) J_i of static nodes
+  // What does not depend on the state is set up once, here: a block H_(i, parent) whose D
+  // entries do not turn with a body (an arm of zero), and a pivot D_i whose children's
+  // blocks and factors are all constant (a sleeve's body; its joint node, whose D_i is then
+  // M's only). A sleeve on its joint then costs two 3 x 3 products per solve, no inverse.
+  std::vector<char> coupling_fixed_;         // (nodes) H_(i, parent) constant
+  std::vector<char> pivot_fixed_;            // (nodes) D_i, so D_i^-1, constant
+  std::vector<Eigen::Matrix3d> base_pivot_;  // (nodes) H_ii minus the constant children's terms
+  std::vector<Eigen::Matrix3d> fixed_pivot_;   // (nodes) D_i^-1 where pivot_fixed_
+  std::vector<Eigen::Matrix3d> fixed_factor_;  // (nodes) J_i where pivot and coupling fixed
+  std::vector<int> varying_;  // nodes whose pivot or factor varies, in elimination order
+  std::vector<Sleeve> sleeves_;  // eliminated in closed form, not in order_
   int driver_count_ = 0;
   Stabilisation stab_;
 };

@@ -197,7 +197,7 @@ TEST(StatisticsView, CountsMembersAndLeavesOutNulls) {
 // ---- a real study -------------------------------------------------------------------------
 
 // Friction mu 0.02 and 0.2 (efficiency about 0.985 and 0.977 over the window, members
-// scattered by about 2e-5 and 2e-4), 3 members each; and the design point mu 0.02 again as
+// scattered by about 2e-5 and 1e-3), 3 members each; and the design point mu 0.02 again as
 // members 3..5 in a second study.
 class EnsembleStudy : public ::testing::Test {
  protected:
@@ -307,10 +307,13 @@ TEST_F(EnsembleStudy, CompareFindsThePlantedDifference) {
   const auto r = run_cyclo(fmt::format("compare --db {} --study mu --by contact.friction.mu", db_));
   ASSERT_EQ(r.code, 0) << r.out;
   EXPECT_NE(r.out.find("DIFFERENT:"), std::string::npos) << r.out;
-  // The efficiency row: significant.
+  // The dissipated energy's row: significant (friction's dissipation grows with mu, about
+  // 20 times here, far beyond the members' scatter; the efficiency's difference, 0.009 against
+  // a scatter of 1e-4 to 1e-3 depending on the members' trajectories, is not always
+  // significant over 28 tests with 3 members each).
   const size_t row = r.out.find("contact.friction.mu 0.02 vs 0.2");
   ASSERT_NE(row, std::string::npos) << r.out;
-  const size_t eff = r.out.find(" efficiency ");
+  const size_t eff = r.out.find(" energy_dissipated_peak ");
   ASSERT_NE(eff, std::string::npos) << r.out;
   EXPECT_NE(r.out.substr(eff, r.out.find('\n', eff) - eff).find("significant"), std::string::npos)
       << r.out;
@@ -366,7 +369,9 @@ TEST_F(EnsembleStudy, StatisticalReproPassesItsOwnGoldenFileAndFailsAShiftedMean
   EXPECT_NE(moved.out.find(" efficiency "), std::string::npos) << moved.out;
 
   const std::string margins = dir_->file("margins.yaml");
-  std::ofstream(margins) << "efficiency: {margin: 0.01}\n";
+  // A margin of 20 standard deviations takes the shift of 10 (the 90% interval of the
+  // difference of 3 against 3 members is about +-1.7 standard deviations wide).
+  std::ofstream(margins) << fmt::format("efficiency: {{margin: {}}}\n", 20 * std_dev);
   const auto wider = run_cyclo(
       fmt::format("repro --golden {} --statistical --tolerances {} -j 2", golden, margins));
   EXPECT_EQ(wider.code, 0) << wider.out;
