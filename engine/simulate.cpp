@@ -70,8 +70,11 @@ std::string pair_name(const Model& m, int p) {
 std::string failure(const Model& m, const Recorder& rec, std::span<const std::string> names,
                     const Eigen::VectorXd& y, const Evaluation& end) {
   const std::span<const double> row = rec.row();
-  for (size_t i = 0; i < row.size(); ++i)
-    if (!std::isfinite(row[i])) return "non-finite " + names[i];
+  bool finite = true;
+  for (double v : row) finite &= std::isfinite(v);  // no early exit: the loop vectorises
+  if (!finite)
+    for (size_t i = 0; i < row.size(); ++i)
+      if (!std::isfinite(row[i])) return "non-finite " + names[i];
   if (!y.allFinite()) return "non-finite state";
   const double pen_fail = m.options.failure.penetration;
   for (int p = 0; p < m.pairs(); ++p)
