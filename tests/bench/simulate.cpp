@@ -6,11 +6,16 @@
 // CPU times): the shared machine's speed drifts between the table's rows.
 //
 //   bench_simulate [--quick]     (--quick: 0.05 s runs, for a smoke test)
+//   bench_simulate --runs R [--points N]
+//       only the paper case (window search, profile of N points, default 4000): one line,
+//       the model's build [s] and the CPU time of each of R runs [s]; tests/bench/compare.sh
+//       interleaves it with the same program built from another commit.
 #include "engine/simulate.h"
 
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <ctime>
 #include <string>
@@ -79,7 +84,27 @@ double hash_seconds(double steps, size_t width) {
 
 }  // namespace
 
+// --runs R [--points N]: "build <s> cpu <s> <s> ...".
+int paper_runs(int runs, int points) {
+  cyclo::Case c;
+  c.profile.points = points;
+  const auto b0 = std::chrono::steady_clock::now();
+  const auto model = cyclo::build_model(c);
+  std::printf("build %.4f cpu", std::chrono::duration<double>(std::chrono::steady_clock::now() - b0).count());
+  for (int i = 0; i < runs; ++i) {
+    const double c0 = thread_cpu_seconds();
+    const cyclo::SimulationResult r = cyclo::simulate(*model);
+    std::printf(" %.4f%s", thread_cpu_seconds() - c0,
+                r.termination == cyclo::Termination::completed ? "" : "(did not complete)");
+  }
+  std::printf("\n");
+  return 0;
+}
+
 int main(int argc, char** argv) {
+  if (argc > 2 && std::strcmp(argv[1], "--runs") == 0)
+    return paper_runs(std::atoi(argv[2]),
+                      argc > 4 && std::strcmp(argv[3], "--points") == 0 ? std::atoi(argv[4]) : 4000);
   const bool quick = argc > 1 && std::strcmp(argv[1], "--quick") == 0;
   const double t_end = quick ? 0.05 : 0.5;
   const int repeats = quick ? 1 : 3;
