@@ -6,7 +6,9 @@
 // Everything the loop touches is allocated before the first step.
 #include "engine/simulate.h"
 
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <stdexcept>
 
@@ -66,16 +68,22 @@ std::string pair_name(const Model& m, int p) {
   return buf;
 }
 
+// Every value finite: an exponent of all ones (inf, NaN) plus one carries into bit 11. In
+// integers and without an early exit, so that the loop over a row vectorises.
+bool all_finite(std::span<const double> values) {
+  std::uint64_t carry = 0;
+  for (double v : values) carry |= ((std::bit_cast<std::uint64_t>(v) >> 52) & 0x7ff) + 1;
+  return (carry & 0x800) == 0;
+}
+
 // The first sign of non-convergence in a step's row and state, in MODEL.md §6's order.
 std::string failure(const Model& m, const Recorder& rec, std::span<const std::string> names,
                     const Eigen::VectorXd& y, const Evaluation& end) {
   const std::span<const double> row = rec.row();
-  bool finite = true;
-  for (double v : row) finite &= std::isfinite(v);  // no early exit: the loop vectorises
-  if (!finite)
+  if (!all_finite(row))
     for (size_t i = 0; i < row.size(); ++i)
       if (!std::isfinite(row[i])) return "non-finite " + names[i];
-  if (!y.allFinite()) return "non-finite state";
+  if (!all_finite({y.data(), static_cast<size_t>(y.size())})) return "non-finite state";
   const double pen_fail = m.options.failure.penetration;
   for (int p = 0; p < m.pairs(); ++p)
     if (end.penetration[p] > pen_fail)
