@@ -190,10 +190,15 @@ NearestPoint nearest_point_window(const WheelProfile& profile, const ProfileInde
     i = table.first_in_bin[b];
   }
   NearestPoint best{i, profile_distance2(profile, i, sx, sy)};
+  // The neighbour of j on a side, around the closed profile (no division in the walk).
+  auto next = [n](int j, int side) {
+    j += side;
+    return j < 0 ? j + n : j >= n ? j - n : j;
+  };
   // Pick the downhill side, then walk it while d^2 falls: a local minimum of d^2.
   int dir = 0;
   for (int side : {-1, 1}) {
-    const int j = (i + side + n) % n;
+    const int j = next(i, side);
     const double d2 = profile_distance2(profile, j, sx, sy);
     if (nearer(d2, j, best.distance2, best.index)) {
       best = {j, d2};
@@ -203,7 +208,7 @@ NearestPoint nearest_point_window(const WheelProfile& profile, const ProfileInde
   }
   if (dir == 0) return best;
   for (int steps = 2; steps < n; ++steps) {
-    const int j = (best.index + dir + n) % n;
+    const int j = next(best.index, dir);
     const double d2 = profile_distance2(profile, j, sx, sy);
     if (!nearer(d2, j, best.distance2, best.index)) break;
     best = {j, d2};
