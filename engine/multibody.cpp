@@ -47,6 +47,12 @@ Multibody::Multibody(std::vector<BodyInertia> bodies, std::vector<Joint> joints,
   }
   for (int b = 0; b < nb; ++b)
     if (rotating[b]) rotating_.push_back(b);
+  for (size_t ji = 0; ji < joints_.size(); ++ji) {
+    const Joint& j = joints_[ji];
+    if (j.kind == JointKind::revolute &&
+        (!j.child_point.isZero() || (j.parent >= 0 && !j.parent_point.isZero())))
+      turning_joints_.push_back(static_cast<int>(ji));
+  }
 
   // Nodes: the bodies, one node for each body's ground rows, one per body-body joint.
   nodes_.resize(nb);
@@ -194,7 +200,10 @@ Multibody::Scratch::Scratch(const Multibody& mb)
       coupling(mb.nodes_.size()),
       factor(mb.nodes_.size()),
       x(mb.nodes_.size()),
-      gamma(mb.rows_.size(), 0.0) {}
+      gamma(mb.rows_.size(), 0.0) {
+  // The D entries and arms that do not turn, once (jacobian() writes the others).
+  for (size_t ji = 0; ji < mb.joints_.size(); ++ji) mb.joint_jacobian(static_cast<int>(ji), *this);
+}
 
 void Multibody::rotations(const double* q, Scratch& s) const {
   for (int b : rotating_) dm::sincos(q[3 * b + 2], &s.rotation[2 * b + 1], &s.rotation[2 * b]);
@@ -209,26 +218,28 @@ Eigen::Vector2d Multibody::arm(const Scratch& s, int body, const Eigen::Vector2d
 
 void Multibody::jacobian(const double* q, Scratch& s) const {
   rotations(q, s);
-  for (size_t ji = 0; ji < joints_.size(); ++ji) {
-    const Joint& j = joints_[ji];
-    const int row = joint_row_[ji];
-    double* dc = &s.jacobian[row * 6];  // child entry of the first row
-    if (j.kind == JointKind::driver) {
-      dc[0] = 0.0, dc[1] = 0.0, dc[2] = 1.0;
-      continue;
-    }
-    // Arms A u of the attachment points, global [m].
-    Eigen::Vector2d& wc = s.arm[2 * ji];
-    Eigen::Vector2d& wp = s.arm[2 * ji + 1];
-    wc = arm(s, j.child, j.child_point);
-    wp = arm(s, j.parent, j.parent_point);
-    const Eigen::Vector2d pc = perp(wc), pp = perp(wp);
-    double* dp = dc + 3;  // parent entry of the first row
-    dc[0] = 1.0, dc[1] = 0.0, dc[2] = pc.x();
-    dp[0] = -1.0, dp[1] = 0.0, dp[2] = -pp.x();
-    dc[6] = 0.0, dc[7] = 1.0, dc[8] = pc.y();
-    dp[6] = 0.0, dp[7] = -1.0, dp[8] = -pp.y();
+  for (int ji : turning_joints_) joint_jacobian(ji, s);
+}
+
+void Multibody::joint_jacobian(int ji, Scratch& s) const {
+  const Joint& j = joints_[ji];
+  const int row = joint_row_[ji];
+  double* dc = &s.jacobian[row * 6];  // child entry of the first row
+  if (j.kind == JointKind::driver) {
+    dc[0] = 0.0, dc[1] = 0.0, dc[2] = 1.0;
+    return;
   }
+  // Arms A u of the attachment points, global [m].
+  Eigen::Vector2d& wc = s.arm[2 * ji];
+  Eigen::Vector2d& wp = s.arm[2 * ji + 1];
+  wc = arm(s, j.child, j.child_point);
+  wp = arm(s, j.parent, j.parent_point);
+  const Eigen::Vector2d pc = perp(wc), pp = perp(wp);
+  double* dp = dc + 3;  // parent entry of the first row
+  dc[0] = 1.0, dc[1] = 0.0, dc[2] = pc.x();
+  dp[0] = -1.0, dp[1] = 0.0, dp[2] = -pp.x();
+  dc[6] = 0.0, dc[7] = 1.0, dc[8] = pc.y();
+  dp[6] = 0.0, dp[7] = -1.0, dp[8] = -pp.y();
 }
 
 void Multibody::gammas(const double* q, const double* v, std::span<const DriverMotion> drivers,

@@ -130,7 +130,10 @@ class Multibody {
 
   void rotations(const double* q, Scratch& s) const;
   Eigen::Vector2d arm(const Scratch& s, int body, const Eigen::Vector2d& u) const;
+  // D entries and arms of the joints that turn with a body (after rotations()); the
+  // others are set once, by Scratch's constructor.
   void jacobian(const double* q, Scratch& s) const;
+  void joint_jacobian(int joint, Scratch& s) const;
   // gamma of every row, with stabilisation (after jacobian()).
   void gammas(const double* q, const double* v, std::span<const DriverMotion> d, Scratch& s) const;
   // The varying blocks and their factorisation (after jacobian()).
@@ -151,6 +154,7 @@ class Multibody {
   std::vector<int> driver_index_;  // (joints) index into drivers, -1 for revolutes
   std::vector<Row> rows_;
   std::vector<int> rotating_;  // bodies carrying an off-centre joint point
+  std::vector<int> turning_joints_;  // revolutes with an off-centre point on a body
   std::vector<Node> nodes_;    // bodies first, then joint nodes
   std::vector<int> order_;     // elimination order: every node before its parent
   // What does not depend on the state is set up once, here: a block H_(i, parent) whose D
