@@ -144,6 +144,12 @@ Multibody::Multibody(std::vector<BodyInertia> bodies, std::vector<Joint> joints,
     sleeve[b] = sleeve[node] = 1;
   }
   std::erase_if(order_, [&](int i) { return sleeve[i] != 0; });
+  row_slot_.resize(rows_.size());
+  for (int i = nb; i < n_nodes; ++i) {
+    const std::vector<int>& rows = nodes_[i].rows;
+    for (size_t k = 0; k < rows.size(); ++k) row_slot_[rows[k]] = {i, static_cast<int>(k)};
+    if (rows.size() < 3 && !sleeve[i]) padded_.push_back(i);
+  }
   // A block is fixed when none of its D entries turns with the body: the joint's point on
   // the body is its centre (a ground point is global, a driver row is (0, 0, 1)).
   coupling_fixed_.assign(n_nodes, 1);
@@ -199,7 +205,7 @@ Multibody::Scratch::Scratch(const Multibody& mb)
       pivot(mb.nodes_.size()),
       coupling(mb.nodes_.size()),
       factor(mb.nodes_.size()),
-      x(mb.nodes_.size()),
+      x(mb.nodes_.size(), Eigen::Vector3d::Zero()),
       gamma(mb.rows_.size(), 0.0) {
   // The D entries and arms that do not turn, once (jacobian() writes the others).
   for (size_t ji = 0; ji < mb.joints_.size(); ++ji) mb.joint_jacobian(static_cast<int>(ji), *this);
@@ -326,18 +332,17 @@ void Multibody::solve(const double* q, const double* v, std::span<const DriverMo
   const int nb = bodies();
   for (int b = 0; b < nb; ++b)
     s.x[b] = Eigen::Vector3d(force[3 * b], force[3 * b + 1], force[3 * b + 2]);
-  for (size_t i = nb; i < nodes_.size(); ++i) {
-    const std::vector<int>& rows = nodes_[i].rows;
-    s.x[i].setZero();
-    for (size_t k = 0; k < rows.size(); ++k) s.x[i][k] = s.gamma[rows[k]];
-  }
+  gamma_into_nodes(s);
   substitute(s);
   for (int b = 0; b < nb; ++b)
     for (int k = 0; k < 3; ++k) acceleration[3 * b + k] = s.x[b][k];
-  for (size_t i = nb; i < nodes_.size(); ++i) {
-    const std::vector<int>& rows = nodes_[i].rows;
-    for (size_t k = 0; k < rows.size(); ++k) lambda[rows[k]] = -s.x[i][k];  // x holds -lambda
-  }
+  for (size_t r = 0; r < rows_.size(); ++r)
+    lambda[r] = -s.x[row_slot_[r].node][row_slot_[r].k];  // x holds -lambda
+}
+
+void Multibody::gamma_into_nodes(Scratch& s) const {
+  for (int i : padded_) s.x[i].setZero();
+  for (size_t r = 0; r < rows_.size(); ++r) s.x[row_slot_[r].node][row_slot_[r].k] = s.gamma[r];
 }
 
 void Multibody::substitute(Scratch& s) const {
@@ -389,11 +394,7 @@ void Multibody::correct(double* x, Scratch& s) const {
   factor(s);
   const int nb = bodies();
   for (int b = 0; b < nb; ++b) s.x[b].setZero();
-  for (size_t i = nb; i < nodes_.size(); ++i) {
-    const std::vector<int>& rows = nodes_[i].rows;
-    s.x[i].setZero();
-    for (size_t k = 0; k < rows.size(); ++k) s.x[i][k] = s.gamma[rows[k]];
-  }
+  gamma_into_nodes(s);
   substitute(s);
   for (int b = 0; b < nb; ++b)
     for (int k = 0; k < 3; ++k) x[3 * b + k] += s.x[b][k];

@@ -143,6 +143,8 @@ class Multibody {
   // H_(i, parent) from the D entries in s.jacobian.
   Eigen::Matrix3d coupling(int i, const Scratch& s) const;
   bool factor_fixed(int i) const { return pivot_fixed_[i] && coupling_fixed_[i]; }
+  // s.gamma into the joint nodes' s.x, the tree's padding 0 (a sleeve's is never read).
+  void gamma_into_nodes(Scratch& s) const;
   // Solves the factored system for the right-hand side in s.x (per node), in place.
   void substitute(Scratch& s) const;
   // Adds to x (coordinates) the correction of project() for the row targets in s.gamma.
@@ -168,6 +170,11 @@ class Multibody {
   std::vector<Eigen::Matrix3d> fixed_factor_;  // (nodes) J_i where pivot and coupling fixed
   std::vector<int> varying_;  // nodes whose pivot or factor varies, in elimination order
   std::vector<Sleeve> sleeves_;  // eliminated in closed form, not in order_
+  struct Slot {
+    int node, k;
+  };
+  std::vector<Slot> row_slot_;  // (constraints) where a row sits in its joint node's x
+  std::vector<int> padded_;     // joint nodes of the tree with fewer than 3 rows
   int driver_count_ = 0;
   Stabilisation stab_;
 };
