@@ -14,7 +14,10 @@
 // to ground, driver) form one node, the root of its tree. The structure is found once at
 // build, and so is every block and factor that does not depend on the state (M, the D
 // entries of arms of zero, and what follows from them alone): a solve factors only what
-// turns with a body, and allocates nothing.
+// turns with a body, and allocates nothing. A sleeve (a body without children on one
+// revolute joint at its centre: every sleeve, and the wheels on their cams) is eliminated
+// in closed form outside the trees (multibody.cpp), which leaves the shafts and their
+// ground nodes: four 3 x 3 inverses per solve in the paper case.
 #pragma once
 
 #include <Eigen/Core>
@@ -68,6 +71,7 @@ class Multibody {
   // First row of joint j in lambda and in residual().
   int joint_row(int j) const { return joint_row_[j]; }
   int driver_count() const { return driver_count_; }
+  // As built (tests assemble eq. 2 densely from them).
   const std::vector<Joint>& joints() const { return joints_; }
   Stabilisation stabilisation() const { return stab_; }
 
@@ -161,8 +165,7 @@ class Multibody {
   std::vector<int> order_;     // elimination order: every node before its parent
   // What does not depend on the state is set up once, here: a block H_(i, parent) whose D
   // entries do not turn with a body (an arm of zero), and a pivot D_i whose children's
-  // blocks and factors are all constant (a sleeve's body; its joint node, whose D_i is then
-  // M's only). A sleeve on its joint then costs two 3 x 3 products per solve, no inverse.
+  // blocks and factors (and sleeves' masses) are all constant.
   std::vector<char> coupling_fixed_;         // (nodes) H_(i, parent) constant
   std::vector<char> pivot_fixed_;            // (nodes) D_i, so D_i^-1, constant
   std::vector<Eigen::Matrix3d> base_pivot_;  // (nodes) H_ii minus the constant children's terms
