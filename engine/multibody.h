@@ -12,7 +12,12 @@
 // internal sleeves); eliminating every tree from its leaves to its root causes no fill-in,
 // so the work is a few 3 x 3 block operations per node. A body's ground joints (revolute
 // to ground, driver) form one node, the root of its tree. The structure is found once at
-// build; a solve allocates nothing.
+// build, and so is every block and factor that does not depend on the state (M, the D
+// entries of arms of zero, and what follows from them alone): a solve factors only what
+// turns with a body, and allocates nothing. A sleeve (a body without children on one
+// revolute joint at its centre: every sleeve, and the wheels on their cams) is eliminated
+// in closed form outside the trees (multibody.cpp), which leaves the shafts and their
+// ground nodes: four 3 x 3 inverses per solve in the paper case.
 #pragma once
 
 #include <Eigen/Core>
@@ -66,6 +71,9 @@ class Multibody {
   // First row of joint j in lambda and in residual().
   int joint_row(int j) const { return joint_row_[j]; }
   int driver_count() const { return driver_count_; }
+  // As built (tests assemble eq. 2 densely from them).
+  const std::vector<Joint>& joints() const { return joints_; }
+  Stabilisation stabilisation() const { return stab_; }
 
   // Per-solve storage, sized once.
   struct Scratch {
@@ -116,13 +124,31 @@ class Multibody {
                                     // edge's body (offset into Scratch::jacobian)
   };
 
+  // A body eliminated in closed form (multibody.cpp).
+  struct Sleeve {
+    int body, node;  // its body and its joint's node
+    int parent;      // body, -1 = ground
+    int joint;
+    bool turning;    // its point on the parent turns with it
+  };
+
   void rotations(const double* q, Scratch& s) const;
   Eigen::Vector2d arm(const Scratch& s, int body, const Eigen::Vector2d& u) const;
+  // D entries and arms of the joints that turn with a body (after rotations()); the
+  // others are set once, by Scratch's constructor.
   void jacobian(const double* q, Scratch& s) const;
+  void joint_jacobian(int joint, Scratch& s) const;
   // gamma of every row, with stabilisation (after jacobian()).
   void gammas(const double* q, const double* v, std::span<const DriverMotion> d, Scratch& s) const;
-  // The blocks of the nodes of static (or of varying) trees, then their factorisation.
-  void factor(Scratch& s, bool static_trees) const;
+  // The varying blocks and their factorisation (after jacobian()).
+  void factor(Scratch& s) const;
+  // Adds a sleeve's m G^T G to its parent's pivot (after jacobian()).
+  void add_sleeve_mass(const Sleeve& sl, const Scratch& s, Eigen::Matrix3d& pivot) const;
+  // H_(i, parent) from the D entries in s.jacobian.
+  Eigen::Matrix3d coupling(int i, const Scratch& s) const;
+  bool factor_fixed(int i) const { return pivot_fixed_[i] && coupling_fixed_[i]; }
+  // s.gamma into the joint nodes' s.x, the tree's padding 0 (a sleeve's is never read).
+  void gamma_into_nodes(Scratch& s) const;
   // Solves the factored system for the right-hand side in s.x (per node), in place.
   void substitute(Scratch& s) const;
   // Adds to x (coordinates) the correction of project() for the row targets in s.gamma.
@@ -134,13 +160,24 @@ class Multibody {
   std::vector<int> driver_index_;  // (joints) index into drivers, -1 for revolutes
   std::vector<Row> rows_;
   std::vector<int> rotating_;  // bodies carrying an off-centre joint point
+  std::vector<int> turning_joints_;  // revolutes with an off-centre point on a body
   std::vector<Node> nodes_;    // bodies first, then joint nodes
   std::vector<int> order_;     // elimination order: every node before its parent
-  // Trees whose Jacobian does not depend on the state (a body pinned at its centre) are
-  // factored once, here.
-  std::vector<char> static_;                    // (nodes) 1 in a static tree
-  std::vector<Eigen::Matrix3d> static_pivot_;   // (nodes) D_i^-1 of static nodes
-  std::vector<Eigen::Matrix3d> static_factor_;  // (nodes) J_i of static nodes
+  // What does not depend on the state is set up once, here: a block H_(i, parent) whose D
+  // entries do not turn with a body (an arm of zero), and a pivot D_i whose children's
+  // blocks and factors (and sleeves' masses) are all constant.
+  std::vector<char> coupling_fixed_;         // (nodes) H_(i, parent) constant
+  std::vector<char> pivot_fixed_;            // (nodes) D_i, so D_i^-1, constant
+  std::vector<Eigen::Matrix3d> base_pivot_;  // (nodes) H_ii minus the constant children's terms
+  std::vector<Eigen::Matrix3d> fixed_pivot_;   // (nodes) D_i^-1 where pivot_fixed_
+  std::vector<Eigen::Matrix3d> fixed_factor_;  // (nodes) J_i where pivot and coupling fixed
+  std::vector<int> varying_;  // nodes whose pivot or factor varies, in elimination order
+  std::vector<Sleeve> sleeves_;  // eliminated in closed form, not in order_
+  struct Slot {
+    int node, k;
+  };
+  std::vector<Slot> row_slot_;  // (constraints) where a row sits in its joint node's x
+  std::vector<int> padded_;     // joint nodes of the tree with fewer than 3 rows
   int driver_count_ = 0;
   Stabilisation stab_;
 };
