@@ -21,7 +21,8 @@
 #include <string>
 #include <vector>
 
-#include "engine/sha256.h"
+#include "engine/series_hash.h"
+#include "engine/step.h"
 
 namespace {
 
@@ -69,15 +70,17 @@ Timing measure(int points, cyclo::ContactSearch search, double t_end, int repeat
 }
 
 // SHA-256 over as many rows of as many doubles as a run hashes, alone.
+// The series fingerprint's own cost: XXH3-128 of what simulate() feeds it per row (t, the
+// state, each pair's normal force), on a row of the paper case's width.
 double hash_seconds(double steps, size_t width) {
   std::vector<double> row(width, 1.25);
-  cyclo::Sha256 sha;
+  cyclo::SeriesHash hash;
   const double c0 = thread_cpu_seconds();
   for (long i = 0; i <= static_cast<long>(steps); ++i) {
     row[0] = static_cast<double>(i);
-    sha.update(row.data(), row.size() * sizeof(double));
+    hash.update(row.data(), row.size() * sizeof(double));
   }
-  const std::string digest = sha.hex();
+  const std::string digest = hash.hex();
   const double s = thread_cpu_seconds() - c0;
   return digest.empty() ? 0.0 : s;
 }
@@ -138,7 +141,7 @@ int main(int argc, char** argv) {
     if (row.search == cyclo::ContactSearch::exact) cpu_exact = t.cpu;
   }
   const auto model = cyclo::build_model(cyclo::Case{});
-  const size_t width = cyclo::channel_names(*model).size();
+  const size_t width = 1 + cyclo::State(*model).y.size() + static_cast<size_t>(model->pairs());
   const double hash = hash_seconds(steps, width);
   std::printf(
       "\nseries_fingerprint alone: %.3f s CPU for %.0f rows of %zu doubles (%.0f MB, %.0f MB/s),"
