@@ -3,6 +3,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <utility>
 #include <charconv>
 #include <cmath>
 #include <filesystem>
@@ -1158,6 +1159,26 @@ Study parse_study(std::string yaml_text, const std::string& path, std::span<cons
   return s;
 }
 
+bool JobSequence::FingerprintSet::insert(std::pair<uint64_t, uint64_t> f) {
+  if (f == std::pair<uint64_t, uint64_t>{0, 0}) return !std::exchange(has_zero_, true);
+  if (2 * (size_ + 1) > slots_.size()) {  // at most half full
+    std::vector<std::pair<uint64_t, uint64_t>> old(std::max<size_t>(1024, 2 * slots_.size()));
+    old.swap(slots_);
+    size_ = 0;
+    for (const auto& g : old)
+      if (g.first || g.second) insert(g);
+  }
+  const size_t mask = slots_.size() - 1;
+  for (size_t i = f.first & mask;; i = (i + 1) & mask) {
+    if (slots_[i] == f) return false;
+    if (!slots_[i].first && !slots_[i].second) {
+      slots_[i] = f;
+      ++size_;
+      return true;
+    }
+  }
+}
+
 bool JobSequence::next(Job& job) {
   std::vector<Job> one;
   next(1, one);
@@ -1199,7 +1220,7 @@ bool JobSequence::next(size_t n, std::vector<Job>& out) {
     }
     for (size_t i = 0; i < made.size(); ++i) {
       Job& job = made[i];
-      if (!seen_.insert(fingerprints[i]).second) {
+      if (!seen_.insert(fingerprints[i])) {
         ++repeats_;
         continue;
       }

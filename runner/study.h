@@ -40,7 +40,6 @@
 #include <set>
 #include <span>
 #include <string>
-#include <unordered_set>
 #include <vector>
 
 #include "engine/case.h"
@@ -181,10 +180,17 @@ class JobSequence {
   long long unique_ = 0;
   long long points_ = 0;
   long long repeats_ = 0;
-  struct PairHash {
-    size_t operator()(const std::pair<uint64_t, uint64_t>& p) const { return p.first ^ p.second; }
+  // The fingerprints of the cases given so far: open addressing on the fingerprint's own
+  // bits (it is a hash already), 16 bytes a job and no allocation per job.
+  class FingerprintSet {
+   public:
+    bool insert(std::pair<uint64_t, uint64_t> f);  // false: already in
+   private:
+    std::vector<std::pair<uint64_t, uint64_t>> slots_;  // {0, 0}: empty
+    size_t size_ = 0;
+    bool has_zero_ = false;  // the fingerprint {0, 0} itself
   };
-  std::unordered_set<std::pair<uint64_t, uint64_t>, PairHash> seen_;
+  FingerprintSet seen_;
 };
 
 // The swept values of a job as (key, JSON) pairs, in the study's order.

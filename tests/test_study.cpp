@@ -181,6 +181,39 @@ TEST_F(StudyFile, RepeatsAreOneJob) {
   EXPECT_EQ(s.raw_size(), 5);
 }
 
+TEST_F(StudyFile, BatchesGiveTheJobsOneAtATimeGives) {
+  // 3000 grid points, every damping value of the second block a repeat of the first's, an
+  // ensemble of 2 (points counted per member pair): batches of 1, 7 and 4096 (two threads)
+  // give the same jobs, indices, points and repeats, with repeats across batch boundaries.
+  const Study s = load_study(write("  - grid: {contact.damping: {linspace: [100, 1000, 1000]}, "
+                                   "profile.points: [1000, 2000, 4000]}\n"
+                                   "  - grid: {contact.damping: {linspace: [100, 1000, 1000]}, "
+                                   "profile.points: [2000, 8000]}\n"
+                                   "ensemble: {members: 2}\n"));
+  auto walk = [&](size_t n) {
+    JobSequence seq(s);
+    std::vector<Job> all;
+    while (seq.next(n, all)) {}
+    return std::pair{all, seq.repeats()};
+  };
+  const auto [one, one_repeats] = walk(1);
+  ASSERT_EQ(one.size(), 8000u);  // 4 distinct N x 1000 dampings x 2 members
+  EXPECT_EQ(one_repeats, 2000);  // N = 2000 again, 1000 dampings x 2 members
+  for (size_t n : {7u, 4096u}) {
+    const auto [batch, repeats] = walk(n);
+    EXPECT_EQ(repeats, one_repeats) << n;
+    ASSERT_EQ(batch.size(), one.size()) << n;
+    for (size_t i = 0; i < one.size(); ++i) {
+      ASSERT_EQ(batch[i].index, static_cast<long long>(i)) << n;
+      ASSERT_EQ(batch[i].point, one[i].point) << n << " " << i;
+      ASSERT_EQ(case_fingerprint(batch[i].value), case_fingerprint(one[i].value)) << n << " " << i;
+      ASSERT_EQ(batch[i].block, one[i].block);
+      ASSERT_EQ(batch[i].local, one[i].local);
+    }
+  }
+  EXPECT_EQ(one.back().point, 3999);
+}
+
 TEST_F(StudyFile, SetsApplyToEveryJobAndCannotTouchSweptKeys) {
   const std::string sets[] = {"solver.t_end=0.1", "metrics.window=[0.05, 0.1]"};
   const Study s = load_study(write("  - grid: {contact.damping: [100, 200]}\n", "set: {profile.points: 600}\n"), sets);
