@@ -25,8 +25,13 @@ foreach(src ${CYCLO_TEST_SOURCES})
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 ${labels})
 endforeach()
 
-# Benchmarks: programs, never tests (their figures go into the README).
-file(GLOB CYCLO_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*.cpp)
+# Benchmarks: programs, never tests (their figures go into the README); not in a sanitized
+# build, which measures nothing and runs no slow test (the golden checks below are slow).
+if(CYCLO_SANITIZE)
+  set(CYCLO_BENCH_SOURCES "")
+else()
+  file(GLOB CYCLO_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*.cpp)
+endif()
 foreach(src ${CYCLO_BENCH_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(bench_${name} ${src})
@@ -68,14 +73,16 @@ set_tests_properties(nightly_golden_statistical PROPERTIES TIMEOUT 600 LABELS sl
 # the architecture's), the same program built by Clang (the clang preset), and the engine
 # cross-built for aarch64 run under qemu-aarch64 (the aarch64 preset). Exit 77: the
 # compiler or qemu is not installed (tools/test installs them), skipped.
-add_subdirectory(golden)
-set(_golden ${PROJECT_SOURCE_DIR}/studies/nightly/golden.csv)
-set(_check bash ${CMAKE_CURRENT_SOURCE_DIR}/golden/check.sh $<TARGET_FILE:golden_jobs> ${_golden})
-add_test(NAME golden_engine COMMAND ${_check} host $<TARGET_FILE:golden_engine>)
-add_test(NAME golden_clang COMMAND ${_check} clang)
-add_test(NAME golden_aarch64 COMMAND ${_check} aarch64)
-set_tests_properties(golden_engine golden_clang golden_aarch64 PROPERTIES
-                     LABELS slow SKIP_RETURN_CODE 77 TIMEOUT 1500 WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+if(NOT CYCLO_SANITIZE)
+  add_subdirectory(golden)
+  set(_golden ${PROJECT_SOURCE_DIR}/studies/nightly/golden.csv)
+  set(_check bash ${CMAKE_CURRENT_SOURCE_DIR}/golden/check.sh $<TARGET_FILE:golden_jobs> ${_golden})
+  add_test(NAME golden_engine COMMAND ${_check} host $<TARGET_FILE:golden_engine>)
+  add_test(NAME golden_clang COMMAND ${_check} clang)
+  add_test(NAME golden_aarch64 COMMAND ${_check} aarch64)
+  set_tests_properties(golden_engine golden_clang golden_aarch64 PROPERTIES
+                       LABELS slow SKIP_RETURN_CODE 77 TIMEOUT 1500 WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+endif()
 
 # Fuzzing (tests/fuzz/): the fuzz preset built once (Clang, libFuzzer, ASan + UBSan), then
 # each target for a fixed number of inputs from its seeds with a fixed seed, and every input
