@@ -1180,10 +1180,10 @@ bool JobSequence::FingerprintSet::insert(std::pair<uint64_t, uint64_t> f) {
 }
 
 bool JobSequence::next(Job& job) {
-  std::vector<Job> one;
-  next(1, one);
-  if (one.empty()) return false;
-  job = std::move(one.front());
+  one_.clear();
+  next(1, one_);
+  if (one_.empty()) return false;
+  job = std::move(one_.front());
   return true;
 }
 
@@ -1192,9 +1192,9 @@ bool JobSequence::next(Job& job) {
 bool JobSequence::next(size_t n, std::vector<Job>& out) {
   const long long members = study_.members();
   const size_t wanted = out.size() + n;
-  std::vector<Job> made;
-  std::vector<std::pair<uint64_t, uint64_t>> fingerprints;
-  std::vector<std::vector<CaseProblem>> problems;
+  std::vector<Job>& made = made_;
+  std::vector<std::pair<uint64_t, uint64_t>>& fingerprints = fingerprints_;
+  std::vector<std::vector<CaseProblem>>& problems = problems_;
   while (out.size() < wanted) {
     made.clear();
     while (made.size() < wanted - out.size() && block_ < study_.blocks.size()) {

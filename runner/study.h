@@ -191,6 +191,10 @@ class JobSequence {
     bool has_zero_ = false;  // the fingerprint {0, 0} itself
   };
   FingerprintSet seen_;
+  // next()'s workspace, kept between calls (next(Job&) is called once per job).
+  std::vector<Job> made_, one_;
+  std::vector<std::pair<uint64_t, uint64_t>> fingerprints_;
+  std::vector<std::vector<CaseProblem>> problems_;
 };
 
 // The swept values of a job as (key, JSON) pairs, in the study's order.
