@@ -143,7 +143,7 @@ struct ResultsDb::Impl {
   sql::Connection db;
   Schema schema{db};
   Holder self;
-  std::optional<sql::Statement> state_q, insert_job_q, link_get_q;
+  std::optional<sql::Statement> state_q, states_q, insert_job_q, link_get_q;
   std::map<size_t, sql::Statement> link_qs;  // by the number of swept values
   std::unordered_map<std::string, long long> provenance_ids;  // by fingerprint
   std::string base_json;                                      // of base_id
@@ -172,6 +172,14 @@ struct ResultsDb::Impl {
           "LEFT JOIN timeseries t ON t.job = j.id WHERE j.hash = ?",
           kStateColumns)));
     return *state_q;
+  }
+  sql::Statement& states_query() {  // of a JSON array of job ids
+    if (!states_q)
+      states_q.emplace(db.prepare(fmt::format(
+          "SELECT j.hash, j.id, {} FROM json_each(?) v JOIN jobs j ON j.hash = v.value "
+          "LEFT JOIN provenance p ON p.id = j.provenance LEFT JOIN timeseries t ON t.job = j.id",
+          kStateColumns)));
+    return *states_q;
   }
 
   long long case_id(const std::string& json) {
@@ -452,6 +460,26 @@ std::optional<JobState> ResultsDb::job_state(const std::string& id) {
   if (q.step()) s = impl_->read_state(q, 1);
   q.reset();
   return s;
+}
+
+std::vector<JobState> ResultsDb::job_states(const std::vector<JobLink>& jobs) {
+  std::vector<JobState> out(jobs.size());
+  if (jobs.empty()) return out;
+  // One statement for the batch: the ids as a JSON array the query joins (the hashes are
+  // hex digits, nothing to escape).
+  std::string ids = "[";
+  std::unordered_map<std::string_view, size_t> at;
+  at.reserve(jobs.size());
+  for (size_t i = 0; i < jobs.size(); ++i) {
+    ids += i ? ",\"" : "\"", ids += jobs[i].id, ids += '"';
+    at.emplace(jobs[i].id, i);
+  }
+  ids += ']';
+  sql::Statement& q = impl_->states_query();
+  q.bind(1, ids);
+  while (q.step()) out[at.at(q.text(0))] = impl_->read_state(q, 2);
+  q.reset();
+  return out;
 }
 
 // ---- claims -------------------------------------------------------------------------------

@@ -248,6 +248,9 @@ class ResultsDb {
                       const std::vector<BoundaryRow>& rows);
   // The states of jobs, nullopt for ids not in the database.
   std::optional<JobState> job_state(const std::string& id);
+  // The same for a batch, in order, in one read transaction (a dry run looks up every
+  // job; one transaction per lookup was a third of its time); JobState{} where not stored.
+  std::vector<JobState> job_states(const std::vector<JobLink>& jobs);
 
   // ---- claims ---------------------------------------------------------------------------
   // Claims the job for `holder` if nobody live holds it and its state is still `planned`

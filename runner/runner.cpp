@@ -253,11 +253,9 @@ void run_boundary(const Study& study, ResultsDb& db, const RunOptions& options,
         }
       }
       if (round.empty()) break;
-      std::vector<JobState> states;
-      if (options.dry_run)
-        for (const JobLink& l : links) states.push_back(db.job_state(l.id).value_or(JobState{}));
-      else
-        states = store->link(study_id, links, writer.base_identity());
+      const std::vector<JobState> states = options.dry_run
+                                               ? db.job_states(links)
+                                               : store->link(study_id, links, writer.base_identity());
 
       std::vector<PlannedJob> planned;
       for (size_t i = 0; i < round.size(); ++i) {
@@ -411,11 +409,7 @@ RunSummary run_study(const Study& study, ResultsDb& db, const RunOptions& option
   }
 
   if (options.dry_run) {
-    const Linker lookup = [&](const std::vector<JobLink>& links) {
-      std::vector<JobState> states;
-      for (const JobLink& l : links) states.push_back(db.job_state(l.id).value_or(JobState{}));
-      return states;
-    };
+    const Linker lookup = [&](const std::vector<JobLink>& links) { return db.job_states(links); };
     std::vector<PlannedJob> planned;
     while (plan.next(4096, lookup, planned)) planned.clear();
     sum.plan = plan.counts();

@@ -304,6 +304,42 @@ TEST(ResultsDb, AStoredSeriesIsReplacedOnlyByOneThatServesIt) {
   EXPECT_EQ(series(), "5 [\"t\",\"torque_out\",\"torque_in\"]");
 }
 
+// The batch lookup of a dry run gives what one lookup per job gives, in the batch's order,
+// the states of jobs not in the database as JobState{}.
+TEST(ResultsDb, BatchStatesEqualOneLookupPerJob) {
+  TempDir dir;
+  ResultsDb db(dir.file("r.db"), Access::create, defs());
+  std::vector<JobLink> jobs = make_jobs(4);
+  put(db, make_study("s"), std::vector<JobLink>(jobs.begin(), jobs.begin() + 3));
+  JobResult r = make_result(jobs[0], 1.0);
+  r.every = 10, r.columns = {"t", "torque_out"}, r.rows = {0, 1, 1, 2};
+  db.store(r, test_provenance(), kMe);
+  JobResult failed = make_result(jobs[2], 1.0);
+  failed.status = JobStatus::failed;
+  failed.failure_reason = "timeout: 10 s";
+  db.store(failed, test_provenance(), kMe);
+  // jobs[1] linked, never run; jobs[3] not in the database. Out of their order, and a
+  // batch of one.
+  const std::vector<JobLink> batch = {jobs[3], jobs[2], jobs[0], jobs[1]};
+  const std::vector<JobState> states = db.job_states(batch);
+  ASSERT_EQ(states.size(), 4u);
+  for (size_t i = 0; i < batch.size(); ++i) {
+    const JobState one = db.job_state(batch[i].id).value_or(JobState{});
+    EXPECT_EQ(states[i].status, one.status) << i;
+    EXPECT_EQ(states[i].commit, one.commit) << i;
+    EXPECT_EQ(states[i].series_every, one.series_every) << i;
+    EXPECT_EQ(states[i].series_columns, one.series_columns) << i;
+    EXPECT_EQ(states[i].version, one.version) << i;
+  }
+  EXPECT_FALSE(db.job_state(batch[0].id));  // not in the database
+  EXPECT_EQ(states[1].status, JobStatus::failed);
+  EXPECT_EQ(states[2].status, JobStatus::done);
+  EXPECT_EQ(states[2].series_every, 10);
+  EXPECT_EQ(states[3].status, JobStatus::pending);
+  EXPECT_EQ(db.job_states({jobs[0]})[0].commit, "abc1234");
+  EXPECT_TRUE(db.job_states({}).empty());
+}
+
 TEST(ResultsDb, ASeriesOverSqlitesLimitIsRefusedAloneAndSaid) {
   TempDir dir;
   ResultsDb db(dir.file("r.db"), Access::create, defs());
