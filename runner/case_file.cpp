@@ -689,7 +689,7 @@ namespace {
 template <class Entry, class T>
 bool same_as_base(const Entry& entry, const T& member) {
   if constexpr (kByteMember<T>)
-    return std::memcmp(entry.base.bytes.data(), &member, entry.size) == 0;
+    return std::memcmp(entry.base.bytes.data(), &member, sizeof(T)) == 0;
   else if constexpr (std::is_same_v<T, PerSleeve>)
     return member == entry.base_sleeves;
   else
@@ -703,7 +703,7 @@ CaseJsonWriter::CaseJsonWriter(const Case& base, const std::vector<int>& swept) 
   for_each_key(base, [&](std::string_view key, const auto& member) {
     using T = std::decay_t<decltype(member)>;
     Key entry{&key_parts()[static_cast<size_t>(k)], key_value(base, k), value_json(member),
-              sizeof member, is_output_key(key), is_later_key(key), false, 0, 0, {}, {}};
+              is_output_key(key), is_later_key(key), false, 0, 0, {}, {}};
     if constexpr (std::is_same_v<T, PerSleeve>) entry.base_sleeves = member;
     if constexpr (std::is_same_v<T, TimeProfile>) entry.base_profile = member;
     ++k;

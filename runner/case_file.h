@@ -176,7 +176,6 @@ class CaseJsonWriter {
     const std::vector<std::string>* parts;  // of the dotted name
     KeyValue base;                   // the base's bytes
     std::string base_text;           // and JSON text
-    size_t size;                     // of the member
     bool output, later;
     bool in_base;                    // in the base's identity text
     size_t begin = 0, end = 0;       // of its value there

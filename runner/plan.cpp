@@ -82,7 +82,8 @@ Plan::Plan(const Study& study, const PlanOptions& options)
 bool Plan::next(size_t batch, const Linker& link, std::vector<PlannedJob>& out) {
   if (done_) return false;
   // The walk finds the repeats in order; the jobs' cases, texts and ids are made on two threads.
-  std::vector<Job> walked;
+  std::vector<Job>& walked = walked_;
+  walked.clear();
   while (!done_ && walked.size() < batch) {
     done_ = !sequence_.next(batch - walked.size(), walked);
     std::erase_if(walked, [&](const Job& j) { return j.index % options_.shards != options_.shard; });

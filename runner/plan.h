@@ -102,6 +102,7 @@ class Plan {
   CaseJsonWriter writer_;
   PlanCounts counts_;
   bool done_ = false;
+  std::vector<Job> walked_;  // next()'s batch, kept between calls
 };
 
 // The channel names a case records (cached per sleeve and pin count).

@@ -3,6 +3,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <bit>
 #include <utility>
 #include <charconv>
 #include <cmath>
@@ -1159,15 +1160,23 @@ Study parse_study(std::string yaml_text, const std::string& path, std::span<cons
   return s;
 }
 
+JobSequence::JobSequence(const Study& study) : study_(study) {
+  // Room for the study's jobs, up to 2^21 (64 MB of slots): no rehashing while it is walked.
+  seen_.reserve(static_cast<size_t>(std::min(study.raw_size(), 1LL << 21)));
+}
+
+void JobSequence::FingerprintSet::reserve(size_t n) {
+  if (2 * n <= slots_.size()) return;  // at most half full
+  std::vector<std::pair<uint64_t, uint64_t>> old(std::max<size_t>(1024, std::bit_ceil(2 * n)));
+  old.swap(slots_);
+  size_ = 0;
+  for (const auto& g : old)
+    if (g.first || g.second) insert(g);
+}
+
 bool JobSequence::FingerprintSet::insert(std::pair<uint64_t, uint64_t> f) {
   if (f == std::pair<uint64_t, uint64_t>{0, 0}) return !std::exchange(has_zero_, true);
-  if (2 * (size_ + 1) > slots_.size()) {  // at most half full
-    std::vector<std::pair<uint64_t, uint64_t>> old(std::max<size_t>(1024, 2 * slots_.size()));
-    old.swap(slots_);
-    size_ = 0;
-    for (const auto& g : old)
-      if (g.first || g.second) insert(g);
-  }
+  if (2 * (size_ + 1) > slots_.size()) reserve(std::max<size_t>(512, 2 * size_ + 1));
   const size_t mask = slots_.size() - 1;
   for (size_t i = f.first & mask;; i = (i + 1) & mask) {
     if (slots_[i] == f) return false;
@@ -1192,34 +1201,36 @@ bool JobSequence::next(Job& job) {
 bool JobSequence::next(size_t n, std::vector<Job>& out) {
   const long long members = study_.members();
   const size_t wanted = out.size() + n;
-  std::vector<Job>& made = made_;
   std::vector<std::pair<uint64_t, uint64_t>>& fingerprints = fingerprints_;
   std::vector<std::vector<CaseProblem>>& problems = problems_;
   while (out.size() < wanted) {
-    made.clear();
-    while (made.size() < wanted - out.size() && block_ < study_.blocks.size()) {
+    // Made in place at the end of out; the repeats are then removed.
+    const size_t first = out.size();
+    while (out.size() < wanted && block_ < study_.blocks.size()) {
       if (local_ >= saturating_mul(study_.blocks[block_].size(), members)) {
         ++block_, local_ = 0;
         continue;
       }
-      Job& job = made.emplace_back();
+      Job& job = out.emplace_back();
       job.block = static_cast<int>(block_);
       job.local = local_++;
     }
-    if (made.empty()) return false;
-    const long count = static_cast<long>(made.size());
-    fingerprints.resize(made.size());
-    problems.assign(made.size(), {});
-#pragma omp parallel for schedule(static) num_threads(2) if (count >= 1024)
-    for (long i = 0; i < count; ++i) {
-      Job& job = made[static_cast<size_t>(i)];
+    const size_t made = out.size() - first;
+    if (made == 0) return false;
+    fingerprints.resize(made);
+    problems.assign(made, {});
+#pragma omp parallel for schedule(static) num_threads(2) if (made >= 1024)
+    for (long i = 0; i < static_cast<long>(made); ++i) {
+      Job& job = out[first + static_cast<size_t>(i)];
       job.value = study_.base;
       apply_job(study_, study_.blocks[static_cast<size_t>(job.block)], job.local, job.value);
       fingerprints[static_cast<size_t>(i)] = case_fingerprint(job.value);
       problems[static_cast<size_t>(i)] = validate(job.value);
     }
-    for (size_t i = 0; i < made.size(); ++i) {
-      Job& job = made[i];
+    size_t kept = first;
+    for (size_t i = 0; i < made; ++i) {
+      if (i + 16 < made) seen_.prefetch(fingerprints[i + 16]);  // the set is larger than the caches
+      Job& job = out[first + i];
       if (!seen_.insert(fingerprints[i])) {
         ++repeats_;
         continue;
@@ -1228,8 +1239,10 @@ bool JobSequence::next(size_t n, std::vector<Job>& out) {
       job.index = unique_++;
       if (job.local % members == 0) ++points_;  // a design point's first member (repeated together)
       job.point = points_ - 1;
-      out.push_back(std::move(job));
+      if (kept != first + i) out[kept] = std::move(job);
+      ++kept;
     }
+    out.erase(out.begin() + static_cast<std::ptrdiff_t>(kept), out.end());
   }
   return block_ < study_.blocks.size();
 }

@@ -162,7 +162,7 @@ struct Job {
 // validated and a bad one throws InputError naming the sweep value's place.
 class JobSequence {
  public:
-  explicit JobSequence(const Study& study) : study_(study) {}
+  explicit JobSequence(const Study& study);
   bool next(Job& job);
   // Appends the next n unique jobs (fewer at the end) to out, the same as n calls of
   // next(Job&) but made and validated on two threads; false once the sequence is over.
@@ -184,7 +184,11 @@ class JobSequence {
   // bits (it is a hash already), 16 bytes a job and no allocation per job.
   class FingerprintSet {
    public:
+    void reserve(size_t n);                        // room for n without growing
     bool insert(std::pair<uint64_t, uint64_t> f);  // false: already in
+    void prefetch(std::pair<uint64_t, uint64_t> f) const {  // the slot an insert reads first
+      if (!slots_.empty()) __builtin_prefetch(&slots_[f.first & (slots_.size() - 1)]);
+    }
    private:
     std::vector<std::pair<uint64_t, uint64_t>> slots_;  // {0, 0}: empty
     size_t size_ = 0;
@@ -192,7 +196,7 @@ class JobSequence {
   };
   FingerprintSet seen_;
   // next()'s workspace, kept between calls (next(Job&) is called once per job).
-  std::vector<Job> made_, one_;
+  std::vector<Job> one_;
   std::vector<std::pair<uint64_t, uint64_t>> fingerprints_;
   std::vector<std::vector<CaseProblem>> problems_;
 };
