@@ -1165,7 +1165,7 @@ JobSequence::JobSequence(const Study& study) : study_(study) {
   seen_.reserve(static_cast<size_t>(std::min(study.raw_size(), 1LL << 21)));
 }
 
-void JobSequence::FingerprintSet::reserve(size_t n) {
+void FingerprintSet::reserve(size_t n) {
   if (2 * n <= slots_.size()) return;  // at most half full
   std::vector<std::pair<uint64_t, uint64_t>> old(std::max<size_t>(1024, std::bit_ceil(2 * n)));
   old.swap(slots_);
@@ -1174,9 +1174,9 @@ void JobSequence::FingerprintSet::reserve(size_t n) {
     if (g.first || g.second) insert(g);
 }
 
-bool JobSequence::FingerprintSet::insert(std::pair<uint64_t, uint64_t> f) {
+bool FingerprintSet::insert(std::pair<uint64_t, uint64_t> f) {
   if (f == std::pair<uint64_t, uint64_t>{0, 0}) return !std::exchange(has_zero_, true);
-  if (2 * (size_ + 1) > slots_.size()) reserve(std::max<size_t>(512, 2 * size_ + 1));
+  if (2 * (size_ + 1) > slots_.size()) reserve(size_ + 1);  // doubles the slots
   const size_t mask = slots_.size() - 1;
   for (size_t i = f.first & mask;; i = (i + 1) & mask) {
     if (slots_[i] == f) return false;

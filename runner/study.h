@@ -158,6 +158,23 @@ struct Job {
   long long local = 0;
 };
 
+// A set of case fingerprints (the repeat check of JobSequence): open addressing on the
+// fingerprint's own bits (it is a hash already), 16 bytes a case, no allocation per insert.
+class FingerprintSet {
+ public:
+  void reserve(size_t n);                        // room for n without growing
+  bool insert(std::pair<uint64_t, uint64_t> f);  // false: already in
+  size_t size() const { return size_ + has_zero_; }
+  void prefetch(std::pair<uint64_t, uint64_t> f) const {  // the slot an insert reads first
+    if (!slots_.empty()) __builtin_prefetch(&slots_[f.first & (slots_.size() - 1)]);
+  }
+
+ private:
+  std::vector<std::pair<uint64_t, uint64_t>> slots_;  // {0, 0}: empty
+  size_t size_ = 0;                                   // in slots_
+  bool has_zero_ = false;                             // the fingerprint {0, 0} itself
+};
+
 // Walks a study's unique jobs in order. next() returns false at the end; every job is
 // validated and a bad one throws InputError naming the sweep value's place.
 class JobSequence {
@@ -180,21 +197,7 @@ class JobSequence {
   long long unique_ = 0;
   long long points_ = 0;
   long long repeats_ = 0;
-  // The fingerprints of the cases given so far: open addressing on the fingerprint's own
-  // bits (it is a hash already), 16 bytes a job and no allocation per job.
-  class FingerprintSet {
-   public:
-    void reserve(size_t n);                        // room for n without growing
-    bool insert(std::pair<uint64_t, uint64_t> f);  // false: already in
-    void prefetch(std::pair<uint64_t, uint64_t> f) const {  // the slot an insert reads first
-      if (!slots_.empty()) __builtin_prefetch(&slots_[f.first & (slots_.size() - 1)]);
-    }
-   private:
-    std::vector<std::pair<uint64_t, uint64_t>> slots_;  // {0, 0}: empty
-    size_t size_ = 0;
-    bool has_zero_ = false;  // the fingerprint {0, 0} itself
-  };
-  FingerprintSet seen_;
+  FingerprintSet seen_;  // of the cases given so far
   // next()'s workspace, kept between calls (next(Job&) is called once per job).
   std::vector<Job> one_;
   std::vector<std::pair<uint64_t, uint64_t>> fingerprints_;

@@ -214,6 +214,26 @@ TEST_F(StudyFile, BatchesGiveTheJobsOneAtATimeGives) {
   EXPECT_EQ(one.back().point, 3999);
 }
 
+// The repeat check's set, grown from empty far beyond its first table (a study's set is
+// sized once for it; one of more than 2^21 jobs grows): every fingerprint is found again
+// after each growth, the empty-slot mark {0, 0} is a fingerprint like the others, and
+// fingerprints that share their first word (their slot) are told apart.
+TEST(FingerprintSet, GrowsAndFindsEveryRepeat) {
+  FingerprintSet set;
+  auto f = [](uint64_t i) { return std::pair<uint64_t, uint64_t>{i * 0x9e3779b97f4a7c15u, i}; };
+  for (uint64_t i = 0; i < 100'000; ++i) ASSERT_TRUE(set.insert(f(i))) << i;  // f(0) = {0, 0}
+  EXPECT_EQ(set.size(), 100'000u);
+  for (uint64_t i = 0; i < 100'000; ++i) ASSERT_FALSE(set.insert(f(i))) << i;
+  EXPECT_TRUE(set.insert({0, 1}));  // the slot of {0, 0}, another fingerprint
+  EXPECT_TRUE(set.insert({f(7).first, 8}));
+  EXPECT_FALSE(set.insert({0, 1}));
+  EXPECT_EQ(set.size(), 100'002u);
+  FingerprintSet reserved;
+  reserved.reserve(10);
+  for (uint64_t i = 1; i <= 5000; ++i) ASSERT_TRUE(reserved.insert({i, i}));
+  EXPECT_FALSE(reserved.insert({4999, 4999}));
+}
+
 TEST_F(StudyFile, SetsApplyToEveryJobAndCannotTouchSweptKeys) {
   const std::string sets[] = {"solver.t_end=0.1", "metrics.window=[0.05, 0.1]"};
   const Study s = load_study(write("  - grid: {contact.damping: [100, 200]}\n", "set: {profile.points: 600}\n"), sets);
