@@ -109,7 +109,7 @@ TEST(BoundarySearch, AMetricOutsideItsBracketsEndsValuesIsNotMonotone) {
 namespace {
 
 class BoundaryStudy : public ::testing::Test {
- protected:
+ public:  // also to interrupt_and_resume below
   void SetUp() override {
     dir_ = fs::temp_directory_path() /
            (std::string("cyclo-boundary-") + std::to_string(getpid()) + "-" +
@@ -241,10 +241,13 @@ TEST_F(BoundaryStudy, SameResultsAtOneAndTwoThreadsAndAReplaySimulatesNothing) {
   EXPECT_EQ(rows(db("j1.db"), b), rows(db("j2.db"), b));
 }
 
-TEST_F(BoundaryStudy, AnInterruptedStudyResumesSimulatingNothingStored) {
-  // Longer runs (0.05 s) so that Ctrl-C lands in the middle of the search.
-  const std::string s = study(kBlock, 0.05);
-  const std::string database = db();
+// Ctrl-C once `stored` evaluation jobs are stored, then the same run again: it runs only
+// what was not stored, leaves what was stored as it was, and ends with the search of a run
+// that was never interrupted. Longer runs (0.05 s) so that Ctrl-C lands mid-search.
+void interrupt_and_resume(BoundaryStudy& t, const std::string& block, const std::string& grid,
+                          long long stored, long long points, long long members) {
+  const std::string s = t.study(block, 0.05, grid);
+  const std::string database = t.db();
   const pid_t child = fork();
   if (child == 0) {
     const int devnull = open("/dev/null", O_WRONLY);
@@ -259,7 +262,8 @@ TEST_F(BoundaryStudy, AnInterruptedStudyResumesSimulatingNothingStored) {
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
     try {
       if (fs::exists(database) &&
-          count(database, "SELECT count(*) FROM jobs WHERE status IN ('done', 'diverged')") >= 5)
+          t.count(database, "SELECT count(*) FROM jobs WHERE status IN ('done', 'diverged')") >=
+              stored)
         break;
     } catch (const std::exception&) {
     }
@@ -270,31 +274,44 @@ TEST_F(BoundaryStudy, AnInterruptedStudyResumesSimulatingNothingStored) {
   ASSERT_TRUE(WIFEXITED(status));
   ASSERT_EQ(WEXITSTATUS(status), 130);
   const long long kept =
-      count(database, "SELECT count(*) FROM jobs WHERE status IN ('done', 'diverged')");
-  const auto kept_rows = rows(database,
-                              "SELECT hash, finished FROM jobs WHERE status IN "
-                              "('done', 'diverged') ORDER BY hash");
-  EXPECT_EQ(count(database, "SELECT count(*) FROM b_pen WHERE outcome = 'searching'"), 2);
+      t.count(database, "SELECT count(*) FROM jobs WHERE status IN ('done', 'diverged')");
+  const auto kept_rows = t.rows(database,
+                                "SELECT hash, finished FROM jobs WHERE status IN "
+                                "('done', 'diverged') ORDER BY hash");
+  EXPECT_EQ(t.count(database, "SELECT count(*) FROM b_pen WHERE outcome = 'searching'"), points);
 
-  const test::Output resumed = cyclo("run " + s + " --db " + database + " -j 2");
+  const test::Output resumed = t.cyclo("run " + s + " --db " + database + " -j 2");
   ASSERT_EQ(resumed.code, 0) << resumed.out;
-  const long long total = count(database, "SELECT count(*) FROM v_pen");
-  EXPECT_EQ(total, count(database, "SELECT sum(evaluations) FROM b_pen"));
-  // It ran exactly the evaluations not stored before, and left those stored as they were.
+  const long long total = t.count(database, "SELECT count(*) FROM v_pen");
+  EXPECT_EQ(total, members * t.count(database, "SELECT sum(evaluations) FROM b_pen"));
+  // It ran exactly the evaluations' jobs not stored before, and left those stored as they were.
   EXPECT_NE(resumed.out.find(fmt::format("{} already stored; ran {}:", kept, total - kept)),
             std::string::npos)
       << resumed.out;
   for (const auto& r : kept_rows)
-    EXPECT_EQ(count(database, fmt::format("SELECT count(*) FROM jobs WHERE hash || '|' || "
-                                          "finished = '{}'",
-                                          r)),
+    EXPECT_EQ(t.count(database, fmt::format("SELECT count(*) FROM jobs WHERE hash || '|' || "
+                                            "finished = '{}'",
+                                            r)),
               1)
         << r;
-  EXPECT_EQ(count(database, "SELECT count(*) FROM b_pen WHERE outcome = 'found'"), 2);
-  // The same search as a run that was never interrupted.
-  ASSERT_EQ(cyclo("run " + s + " --db " + db("whole.db") + " -j 1").code, 0);
-  EXPECT_EQ(rows(database, "SELECT * FROM b_pen ORDER BY point"),
-            rows(db("whole.db"), "SELECT * FROM b_pen ORDER BY point"));
+  EXPECT_EQ(t.count(database, "SELECT count(*) FROM b_pen WHERE outcome = 'found'"), points);
+  ASSERT_EQ(t.cyclo("run " + s + " --db " + t.db("whole.db") + " -j 1").code, 0);
+  EXPECT_EQ(t.rows(database, "SELECT * FROM b_pen ORDER BY point"),
+            t.rows(t.db("whole.db"), "SELECT * FROM b_pen ORDER BY point"));
+}
+
+TEST_F(BoundaryStudy, AnInterruptedStudyResumesSimulatingNothingStored) {
+  interrupt_and_resume(*this, kBlock, "{contact.damping: [200, 300]}", 5, 2, 1);
+}
+
+// With members the interruption lands between an evaluation's members: 3 an evaluation,
+// the first round (the range's two ends) is 6 jobs, Ctrl-C after the 7th, while the two
+// threads run the second round's members (unless the signal comes after its 9th: the
+// assertions hold either way). The resumed run completes that evaluation with the members
+// it lacks.
+TEST_F(BoundaryStudy, AnInterruptedStudyWithMembersResumesSimulatingNothingStored) {
+  interrupt_and_resume(*this, std::string(kBlock) + "      members: 3\n",
+                       "{contact.damping: [200]}", 7, 1, 3);
 }
 
 TEST_F(BoundaryStudy, NoBoundaryInRangeIsAnOutcomeNotAnError) {
