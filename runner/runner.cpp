@@ -40,6 +40,45 @@ void check_definition(const StudyRecord& stored, const StudyRecord& now, bool re
       now.name, diff));
 }
 
+// The finished jobs of a run: counted by status, a failure said, each stored, and the
+// progress line kept up to date (from the workers and the planner).
+class Tally {
+ public:
+  void set_total(long long jobs) {
+    std::lock_guard lock(mutex_);
+    progress_.set_total(jobs);
+  }
+  void add(JobResult&& r, Store& store) {
+    (r.status == JobStatus::done       ? done_
+     : r.status == JobStatus::diverged ? diverged_
+                                       : failed_)++;
+    if (r.status == JobStatus::failed)
+      spdlog::warn("job {} failed: {}", r.id.substr(0, 16), r.failure_reason);
+    store.push(std::move(r));
+    std::lock_guard lock(mutex_);
+    progress_.update(done_, diverged_, failed_);
+  }
+  void finish() { progress_.finish(); }
+  void count(RunSummary& sum) const {
+    sum.done = done_, sum.diverged = diverged_, sum.failed = failed_;
+  }
+
+ private:
+  Progress progress_{0};
+  std::mutex mutex_;  // of progress_
+  std::atomic<long long> done_{0}, diverged_{0}, failed_{0};
+};
+
+// What the store says at the end of a run.
+void count_store(const Store& store, RunSummary& sum) {
+  const StoreCounts sc = store.counts();
+  sum.kept_results = sc.kept_results;
+  sum.series_not_stored = sc.series_not_stored;
+  sum.lost = sc.lost;
+  sum.relinked = store.relinked();
+  sum.storage_error = store.error();
+}
+
 // Between the planner and the workers: planned jobs queue here, and a worker claims each
 // one as it takes it. A job another live process is simulating is left to it; if this
 // study wants a time series of it, it waits at the back until that process is done, and
@@ -198,9 +237,7 @@ void run_boundary(const Study& study, ResultsDb& db, const RunOptions& options,
     study_id = db.put_study(record, options.replace);
     store.emplace(db, current_provenance(options.threads), stop);
   }
-  Progress progress(0);
-  std::mutex progress_mutex;
-  std::atomic<long long> done{0}, diverged{0}, failed{0};
+  Tally tally;
   PlanCounts& counts = sum.plan;
   auto rows = [&] {
     std::vector<BoundaryRow> out;
@@ -280,8 +317,7 @@ void run_boundary(const Study& study, ResultsDb& db, const RunOptions& options,
               later += (spec.max_evaluations() - p.search.evaluations() -
                         static_cast<long long>(p.search.next().size())) *
                        members;
-          std::lock_guard lock(progress_mutex);
-          progress.set_total(counts.to_run + later);
+          tally.set_total(counts.to_run + later);
         }
         Dispatcher dispatcher(
             [&round](const PlannedJob& j) { return round[static_cast<size_t>(j.local)].value; },
@@ -290,18 +326,8 @@ void run_boundary(const Study& study, ResultsDb& db, const RunOptions& options,
         dispatcher.planned_all();
         OpenMpExecutor executor(options.threads);
         executor.run(
-            dispatcher,
-            [&](JobResult&& r) {
-              (r.status == JobStatus::done       ? done
-               : r.status == JobStatus::diverged ? diverged
-                                                 : failed)++;
-              if (r.status == JobStatus::failed)
-                spdlog::warn("job {} failed: {}", r.id.substr(0, 16), r.failure_reason);
-              store->push(std::move(r));
-              std::lock_guard lock(progress_mutex);
-              progress.update(done, diverged, failed);
-            },
-            stop, {options.job_timeout});
+            dispatcher, [&](JobResult&& r) { tally.add(std::move(r), *store); }, stop,
+            {options.job_timeout});
         sum.elsewhere += dispatcher.elsewhere();
         store->flush();
       }
@@ -368,19 +394,14 @@ void run_boundary(const Study& study, ResultsDb& db, const RunOptions& options,
     error = std::current_exception();
     stop = true;
   }
-  progress.finish();
+  tally.finish();
   for (const Point& p : points) ++sum.boundaries[outcome_name(p.search.outcome())];
   if (store) {
     store->finish();
-    const StoreCounts sc = store->counts();
-    sum.kept_results = sc.kept_results;
-    sum.series_not_stored = sc.series_not_stored;
-    sum.lost = sc.lost;
-    sum.relinked = store->relinked();
-    sum.storage_error = store->error();
+    count_store(*store, sum);
   }
   if (error) std::rethrow_exception(error);
-  sum.done = done, sum.diverged = diverged, sum.failed = failed;
+  tally.count(sum);
   sum.interrupted = stop && !sum.storage_error;
 }
 
@@ -420,9 +441,7 @@ RunSummary run_study(const Study& study, ResultsDb& db, const RunOptions& option
   Store store(db, current_provenance(options.threads), stop);
   Dispatcher dispatcher([&plan](const PlannedJob& j) { return plan.job_case(j); }, po, store,
                         stop);
-  Progress progress(0);
-  std::mutex progress_mutex;
-  std::atomic<long long> done{0}, diverged{0}, failed{0};
+  Tally tally;
 
   // The planner: links the study's jobs in batches (small ones first, so that the first
   // job starts at once) and queues those to run.
@@ -436,10 +455,7 @@ RunSummary run_study(const Study& study, ResultsDb& db, const RunOptions& option
       bool more = true;
       for (size_t batch = 64; more && !stop; batch = std::min<size_t>(2 * batch, 4096)) {
         more = plan.next(batch, link, planned);
-        {
-          std::lock_guard lock(progress_mutex);
-          progress.set_total(plan.counts().to_run);
-        }
+        tally.set_total(plan.counts().to_run);
         dispatcher.add(planned);
         planned.clear();
       }
@@ -457,38 +473,23 @@ RunSummary run_study(const Study& study, ResultsDb& db, const RunOptions& option
   try {
     OpenMpExecutor executor(options.threads);
     executor.run(
-        dispatcher,
-        [&](JobResult&& r) {
-          (r.status == JobStatus::done       ? done
-           : r.status == JobStatus::diverged ? diverged
-                                             : failed)++;
-          if (r.status == JobStatus::failed)
-            spdlog::warn("job {} failed: {}", r.id.substr(0, 16), r.failure_reason);
-          store.push(std::move(r));
-          std::lock_guard lock(progress_mutex);
-          progress.update(done, diverged, failed);
-        },
-        stop, {options.job_timeout});
+        dispatcher, [&](JobResult&& r) { tally.add(std::move(r), store); }, stop,
+        {options.job_timeout});
   } catch (const StorageError&) {
   } catch (...) {
     executor_error = std::current_exception();
     stop = true;
   }
   planner.join();
-  progress.finish();
+  tally.finish();
   store.finish();
   if (planner_error) std::rethrow_exception(planner_error);
   if (executor_error) std::rethrow_exception(executor_error);
 
   sum.plan = plan.counts();
-  sum.done = done, sum.diverged = diverged, sum.failed = failed;
+  tally.count(sum);
   sum.elsewhere = dispatcher.elsewhere();
-  const StoreCounts sc = store.counts();
-  sum.kept_results = sc.kept_results;
-  sum.series_not_stored = sc.series_not_stored;
-  sum.lost = sc.lost;
-  sum.relinked = store.relinked();
-  sum.storage_error = store.error();
+  count_store(store, sum);
   sum.interrupted = stop && !sum.storage_error;
   return sum;
 }
