@@ -218,8 +218,13 @@ class EnsembleStudy : public ::testing::Test {
         << "study: later\n"
         << common
         << "sweep:\n  - grid: {contact.friction.mu: [0.02]}\nensemble: {members: 3, first: 3}\n";
+    std::ofstream(dir_->file("grid.yaml"))
+        << "study: grid\n"
+        << common
+        << "sweep:\n  - grid: {contact.friction.mu: [0.02, 0.2], contact.damping: [300, 200]}\n"
+           "ensemble: {members: 3}\n";
     db_ = dir_->file("r.db");
-    for (const char* s : {"mu.yaml", "later.yaml"}) {
+    for (const char* s : {"mu.yaml", "later.yaml", "grid.yaml"}) {
       const auto r = run_cyclo(fmt::format("run {} --db {} -j 2", dir_->file(s), db_));
       ASSERT_EQ(r.code, 0) << r.out;
     }
@@ -337,6 +342,60 @@ TEST_F(EnsembleStudy, CompareRefusesWhatItCannotCompare) {
   EXPECT_NE(key.out.find("does not sweep contact.damping"), std::string::npos) << key.out;
   EXPECT_EQ(run_cyclo(fmt::format("compare --db {} --study nope --by contact.damping", db_)).code,
             2);
+}
+
+// --a/--b name design points that differ in several keys (as the paper's two models do);
+// the test of a pair is the one --by makes of the same two points, and --metrics keeps
+// Holm's family to the metrics named.
+TEST_F(EnsembleStudy, CompareNamedDesignPointsTestsThemAsByDoes) {
+  const std::string metric = "energy_dissipated_peak";
+  const auto named = run_cyclo(fmt::format(
+      "compare --db {} --study grid --a 'contact.friction.mu=0.02, contact.damping=300' --b "
+      "contact.friction.mu=0.2,contact.damping=300 --a contact.damping=300,contact.friction.mu=0.02 "
+      "--b contact.damping=200,contact.friction.mu=0.2 --metrics {} --all",
+      db_, metric));
+  ASSERT_EQ(named.code, 0) << named.out;
+  EXPECT_NE(named.out.find("DIFFERENT: 2 of 2 metric differences over 2 pairs"), std::string::npos)
+      << named.out;
+  const auto by = run_cyclo(fmt::format(
+      "compare --db {} --study grid --by contact.friction.mu --metrics {} --all", db_, metric));
+  ASSERT_EQ(by.code, 0) << by.out;
+  // A row's numbers after its pair's name: means, difference and p (the verdict depends on
+  // the family's size only through Holm, and both calls hold two tests).
+  auto numbers = [&](const std::string& out, const std::string& pair) {
+    const size_t at = out.find(pair);
+    EXPECT_NE(at, std::string::npos) << pair << "\n" << out;
+    if (at == std::string::npos) return std::string();
+    const size_t m = out.find(metric, at);
+    return out.substr(m, out.find('\n', m) - m);
+  };
+  EXPECT_EQ(numbers(named.out, "contact.friction.mu=0.02, contact.damping=300 vs "
+                               "contact.friction.mu=0.2,contact.damping=300"),
+            numbers(by.out, "contact.friction.mu 0.02 vs 0.2, contact.damping=300"));
+  EXPECT_EQ(std::count(named.out.begin(), named.out.end(), '\n'), 4) << named.out;  // 2 rows
+
+  auto refused = [&](const std::string& args, const std::string& why) {
+    const auto r = run_cyclo(fmt::format("compare --db {} --study grid {}", db_, args));
+    EXPECT_EQ(r.code, 2) << args << "\n" << r.out;
+    EXPECT_NE(r.out.find(why), std::string::npos) << args << "\n" << r.out;
+  };
+  refused("--a contact.damping=300,contact.friction.mu=0.02",
+          "give each --a with its --b (got 1 --a and 0 --b)");
+  refused("--a contact.damping=300 --b contact.damping=200",
+          "--a 'contact.damping=300': 2 design points of study 'grid' have these values (they "
+          "differ in contact.friction.mu): name one");
+  refused("--a contact.damping=250,contact.friction.mu=0.02 --b contact.damping=200,contact.friction.mu=0.2",
+          "--a 'contact.damping=250,contact.friction.mu=0.02': no design point of study 'grid' "
+          "has these values");
+  refused("--a solver.dt=1e-5 --b contact.damping=200",
+          "--a 'solver.dt=1e-5': study 'grid' does not sweep solver.dt (its design points "
+          "differ in: contact.friction.mu, contact.damping)");
+  refused("--a contact.damping --b contact.damping=200",
+          "--a 'contact.damping': expected key=value[,key=value...], got 'contact.damping'");
+  refused("--a contact.damping=300,contact.friction.mu=0.02 --b contact.damping=200,contact.friction.mu=0.2 --by contact.damping",
+          "give --by KEY or pairs of --a and --b, not both");
+  refused("--by contact.damping --metrics efficiency,torque_ripple",
+          "--metrics: no metric torque_ripple in study 'grid'");
 }
 
 // repro --golden --statistical against a golden file of the study mu: a build passes
