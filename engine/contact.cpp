@@ -41,11 +41,15 @@ NormalForce normal_force(const NormalLaw& law, double stiffness, double delta, d
   if (!(delta > 0.0)) return {};
   double elastic = 0.0;  // [N]
   double damping = 0.0;  // coefficient of delta_dot [N s/m]
+  double energy = 0.0;   // [J], as elastic_energy() computes it
   if (law.law == ContactLaw::kelvin_voigt) {
     elastic = law.kelvin_voigt_stiffness * delta;
     damping = law.damping;
+    energy = 0.5 * law.kelvin_voigt_stiffness * delta * delta;
   } else {
-    elastic = stiffness * penetration_power(delta, law.exponent);
+    const double power = penetration_power(delta, law.exponent);
+    elastic = stiffness * power;
+    energy = stiffness / (law.exponent + 1.0) * power * delta;
     const double v0 = std::max(impact_velocity, law.impact_velocity_min);
     const double e = law.restitution;
     switch (law.law) {
@@ -67,8 +71,8 @@ NormalForce normal_force(const NormalLaw& law, double stiffness, double delta, d
   }
   const double damping_force = damping * delta_dot;
   const double force = elastic + damping_force;
-  if (!(force > 0.0)) return {};  // the clamp: no pull, and then no damping either
-  return {force, damping_force * delta_dot};
+  if (!(force > 0.0)) return {0.0, 0.0, energy};  // the clamp: no pull, and no damping either
+  return {force, damping_force * delta_dot, energy};
 }
 
 double elastic_energy(const NormalLaw& law, double stiffness, double delta) {

@@ -41,6 +41,7 @@ NormalLaw normal_law(const ContactOptions& c);
 struct NormalForce {
   double force = 0.0;        // F_n >= 0 [N]
   double dissipation = 0.0;  // work rate of the damping term actually applied [W], >= 0
+  double energy = 0.0;       // elastic_energy(law, K, delta) [J], from the same delta^p
 };
 
 // delta^p, with p = 1.5 as delta * sqrt(delta) (MODEL.md §9). delta >= 0 [m].
@@ -51,7 +52,7 @@ double penetration_power(double delta, double exponent);
 // impact velocity v0 [m/s] (the penetration rate when the pair came into contact; used by
 // lankarani_nikravesh and flores, floored at impact_velocity_min). Zero for delta <= 0,
 // never negative: where the damping term would pull, the force is clamped to 0 and no
-// damping is applied.
+// damping is applied (the elastic energy stays).
 NormalForce normal_force(const NormalLaw& law, double stiffness, double delta, double delta_dot,
                          double impact_velocity);
 

@@ -308,6 +308,7 @@ struct Contact {
 struct PointForce {
   double force, dissipation, normal_velocity, rate;
   double damping;  // the damping term's share of dissipation [W]
+  double elastic;  // U [J]
 };
 
 // normal: unit, the direction the sleeve pushes the wheel; the wheel's and the sleeve's
@@ -328,20 +329,28 @@ PointForce contact_force(const Contact& c, double stiffness, double penetration,
   apply_force(c.F, c.wheel_body, c.wheel, wheel_point, f);
   apply_force(c.F, c.sleeve_body, c.sleeve, sleeve_point, -f);
   c.sleeve_force -= f;
-  return {fn.force, fn.dissipation + std::abs(ft * vt), vn, rate, fn.dissipation};
+  return {fn.force, fn.dissipation + std::abs(ft * vt), vn, rate, fn.dissipation, fn.energy};
 }
 
-// The force at one contact point, summed into pair p's totals.
-PointForce add_point_force(const Contact& c, int p, double stiffness, double penetration,
+// A pair's totals over its contact points.
+struct PairTotals {
+  double elastic = 0.0, force = 0.0, dissipation = 0.0, damping = 0.0;
+  void add(const PointForce& f) {
+    elastic += f.elastic;
+    force += f.force;
+    dissipation += f.dissipation;
+    damping += f.damping;
+  }
+};
+
+// The force at one contact point of an external sleeve, summed into its pair's totals.
+PointForce add_point_force(const Contact& c, double stiffness, double penetration,
                            const double* impact_velocity, const Eigen::Vector2d& normal,
                            const Eigen::Vector2d& wheel_point, double sleeve_radius,
-                           Evaluation& out) {
+                           PairTotals& totals) {
   const PointForce f = contact_force(c, stiffness, penetration, impact_velocity, normal,
                                      wheel_point, c.sleeve.centre + sleeve_radius * normal);
-  out.elastic[p] += elastic_energy(c.m.law, stiffness, penetration);
-  out.force[p] += f.force;
-  out.dissipation[p] += f.dissipation;
-  out.damping[p] += f.damping;
+  totals.add(f);
   return f;
 }
 
@@ -353,14 +362,19 @@ struct WheelFrame {
   }
 };
 
+// Pair p in contact: its deepest point's values (f) and its totals, each written once.
 void record_pair(Evaluation& out, int p, bool bounded, double penetration, double stiffness,
-                 const PointForce& f) {
+                 const PointForce& f, const PairTotals& totals) {
   out.contact[p] = 1;
   out.bounded[p] = bounded;
   out.penetration[p] = penetration;
   out.rate[p] = f.rate;
   out.stiffness[p] = stiffness;
   out.normal_velocity[p] = f.normal_velocity;
+  out.elastic[p] = totals.elastic;
+  out.force[p] = totals.force;
+  out.dissipation[p] = totals.dissipation;
+  out.damping[p] = totals.damping;
 }
 
 void clear_pair(Evaluation& out, int p) {
@@ -382,8 +396,7 @@ void exact_external_contact(const Model& m, const ContactHistory& history, const
   out.parameter[p] = e.searched ? e.t : kNoParameter;
   const double q = m.sleeve_radius[k];
   const double penetration = q - e.distance;  // computed once, here
-  clear_pair(out, p);
-  if (!(penetration > 0.0)) return;
+  if (!(penetration > 0.0)) return clear_pair(out, p);
   const double R = bound_radius(e.radius, m.stiffness.r_max);
   const ContactStiffness K = external_stiffness(m.stiffness, R, q);
   const bool bounded =
@@ -393,9 +406,10 @@ void exact_external_contact(const Model& m, const ContactHistory& history, const
   const double* v0 = history.in_contact[p] ? &history.impact_velocity[p] : nullptr;
   const Eigen::Vector2d normal = wf.to_global({e.nx, e.ny});
   const Eigen::Vector2d wheel_point = wf.body.centre + wf.to_global({e.x, e.y});
+  PairTotals totals;
   const PointForce f =
-      add_point_force(c, p, K.stiffness, penetration, v0, normal, wheel_point, q, out);
-  record_pair(out, p, bounded, penetration, K.stiffness, f);
+      add_point_force(c, K.stiffness, penetration, v0, normal, wheel_point, q, totals);
+  record_pair(out, p, bounded, penetration, K.stiffness, f, totals);
 }
 
 // Wheel w against external sleeve k: search in the wheel frame, then the force at the
@@ -423,8 +437,7 @@ void external_contact(const Model& m, const ContactHistory& history, const Wheel
   const double penetration = q - std::sqrt(nearest.distance2);  // computed once, here
   ws.hint[hp] = nearest.index;
   ws.hint_in_contact[hp] = penetration > 0.0;
-  clear_pair(out, p);
-  if (!(penetration > 0.0)) return;
+  if (!(penetration > 0.0)) return clear_pair(out, p);
 
   Contact c{m, ws.force, Model::kWheel0 + w, sb, wf.body, sleeve, out.sleeve_force[k]};
   const double* v0 = history.in_contact[p] ? &history.impact_velocity[p] : nullptr;
@@ -438,44 +451,45 @@ void external_contact(const Model& m, const ContactHistory& history, const Wheel
     return k;
   };
   // The force at profile point i, inside the sleeve by delta (its own distance, d2).
+  PairTotals totals;
   auto point = [&](int i, double delta, double d2) {
     const double dist = std::sqrt(d2);
     const Eigen::Vector2d normal = wf.to_global({(prof.x[i] - sx) / dist, (prof.y[i] - sy) / dist});
     const Eigen::Vector2d wheel_point = wf.body.centre + wf.to_global({prof.x[i], prof.y[i]});
-    return add_point_force(c, p, stiffness(i).stiffness, delta, v0, normal, wheel_point, q, out);
+    return add_point_force(c, stiffness(i).stiffness, delta, v0, normal, wheel_point, q, totals);
   };
   const int deepest = nearest.index;
   const PointForce f = point(deepest, penetration, nearest.distance2);
   const ContactStiffness K = stiffness(deepest);
-  record_pair(out, p, K.radius_bounded, penetration, K.stiffness, f);
-  if (m.options.contact.points == ContactPoints::deepest) return;
-
-  // contact.points: all. The interfering run around the deepest point, then (brute force
-  // only) any interfering point outside it.
-  const int n = prof.size();
-  auto interference = [&](int i, double* d2) {
-    *d2 = profile_distance2(prof, i, sx, sy);
-    return q - std::sqrt(*d2);
-  };
-  int left = deepest, right = deepest;
-  double d2;
-  for (int i = (deepest + n - 1) % n, steps = 1; steps < n; i = (i + n - 1) % n, ++steps) {
-    const double delta = interference(i, &d2);
-    if (!(delta > 0.0)) break;
-    point(i, delta, d2);
-    left = i;
+  if (m.options.contact.points == ContactPoints::all) {
+    // The interfering run around the deepest point, then (brute force only) any
+    // interfering point outside it.
+    const int n = prof.size();
+    auto interference = [&](int i, double* d2) {
+      *d2 = profile_distance2(prof, i, sx, sy);
+      return q - std::sqrt(*d2);
+    };
+    int left = deepest, right = deepest;
+    double d2;
+    for (int i = (deepest + n - 1) % n, steps = 1; steps < n; i = (i + n - 1) % n, ++steps) {
+      const double delta = interference(i, &d2);
+      if (!(delta > 0.0)) break;
+      point(i, delta, d2);
+      left = i;
+    }
+    for (int i = (deepest + 1) % n, steps = 1; steps < n && i != left; i = (i + 1) % n, ++steps) {
+      const double delta = interference(i, &d2);
+      if (!(delta > 0.0)) break;
+      point(i, delta, d2);
+      right = i;
+    }
+    if (brute)
+      for (int i = (right + 1) % n; i != left; i = (i + 1) % n) {
+        const double delta = interference(i, &d2);
+        if (delta > 0.0) point(i, delta, d2);
+      }
   }
-  for (int i = (deepest + 1) % n, steps = 1; steps < n && i != left; i = (i + 1) % n, ++steps) {
-    const double delta = interference(i, &d2);
-    if (!(delta > 0.0)) break;
-    point(i, delta, d2);
-    right = i;
-  }
-  if (!brute) return;
-  for (int i = (right + 1) % n; i != left; i = (i + 1) % n) {
-    const double delta = interference(i, &d2);
-    if (delta > 0.0) point(i, delta, d2);
-  }
+  record_pair(out, p, K.radius_bounded, penetration, K.stiffness, f, totals);
 }
 
 // Wheel w against internal sleeve j: a circle inside a circle, constant curvature.
@@ -489,8 +503,7 @@ void internal_contact(const Model& m, const ContactHistory& history, const Wheel
   const Eigen::Vector2d d = sleeve.centre - hole;
   const double dist = std::sqrt(d.x() * d.x() + d.y() * d.y());
   const double penetration = dist + m.sleeve_radius_int - m.hole_radius;
-  clear_pair(out, p);
-  if (!(penetration > 0.0)) return;
+  if (!(penetration > 0.0)) return clear_pair(out, p);
   const Eigen::Vector2d normal = d / dist;  // hole centre to sleeve centre: pushes the wheel
   Contact c{
       m, ws.force, Model::kWheel0 + w, sb, wf.body, sleeve, out.sleeve_force[m.sleeves_ext + j]};
@@ -498,11 +511,9 @@ void internal_contact(const Model& m, const ContactHistory& history, const Wheel
   const double* v0 = history.in_contact[p] ? &history.impact_velocity[p] : nullptr;
   const PointForce f = contact_force(c, K, penetration, v0, normal, hole + m.hole_radius * normal,
                                      sleeve.centre + m.sleeve_radius_int * normal);
-  out.elastic[p] = elastic_energy(m.law, K, penetration);
-  out.force[p] = f.force;
-  out.dissipation[p] = f.dissipation;
-  out.damping[p] = f.damping;
-  record_pair(out, p, m.hole_stiffness.radius_bounded, penetration, K, f);
+  PairTotals totals;
+  totals.add(f);
+  record_pair(out, p, m.hole_stiffness.radius_bounded, penetration, K, f, totals);
 }
 
 }  // namespace

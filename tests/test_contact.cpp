@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <random>
+#include <string>
 
 #include "engine/contact.h"
 #include "engine/profile.h"
@@ -87,6 +88,25 @@ TEST(NormalForce, ElasticEnergyIsEq20) {
   EXPECT_EQ(elastic_energy(law, 3e10, 0.0), 0.0);
   law.law = ContactLaw::kelvin_voigt;
   EXPECT_DOUBLE_EQ(elastic_energy(law, 3e10, 1e-5), 0.5 * 1e8 * 1e-10);
+}
+
+// normal_force's energy (what a run records) is elastic_energy's, bit for bit, for every law
+// and exponent, also where the force is clamped to 0 (a fast separation: U stays).
+TEST(NormalForce, EnergyIsElasticEnergy) {
+  const double K = 1.0e10;
+  for (NormalLaw law : every_law())
+    for (double exponent : {1.5, 1.0, 2.2}) {
+      law.exponent = exponent;
+      SCOPED_TRACE(std::string(enum_name(law.law)) + " p = " + std::to_string(exponent));
+      EXPECT_EQ(normal_force(law, K, 0.0, 1.0, 1.0).energy, 0.0);
+      EXPECT_EQ(normal_force(law, K, -1e-6, 1.0, 1.0).energy, 0.0);
+      for (double delta : {1e-9, 1e-7, 1e-5, 1e-3})
+        for (double rate : {-1e3, -10.0, 0.0, 10.0}) {
+          const NormalForce f = normal_force(law, K, delta, rate, 0.5);
+          EXPECT_EQ(f.energy, elastic_energy(law, K, delta));
+          EXPECT_GT(f.energy, 0.0);
+        }
+    }
 }
 
 // A mass m hitting a rigid wall at v_in, integrated with RK4 in fine steps until it leaves:
