@@ -17,6 +17,11 @@ namespace {
 
 constexpr double kTwoPi = 2.0 * dm::pi;
 
+// The window search starts from a pair's last nearest point while its sleeve was in contact
+// or at most this far from it [m] (the band in which tests/test_contact.cpp checks starts a
+// few points off against brute force); farther, from the index table.
+constexpr double kHintGap = 50e-6;
+
 Eigen::Vector2d polar(double r, double angle) {
   double s, c;
   dm::sincos(angle, &s, &c);
@@ -251,7 +256,7 @@ Workspace::Workspace(const Model& m)
       lambda(m.mechanism.constraints(), 0.0),
       residual(m.mechanism.constraints(), 0.0),
       hint(kWheels * m.sleeves_ext, 0),
-      hint_in_contact(kWheels * m.sleeves_ext, 0) {}
+      hint_near(kWheels * m.sleeves_ext, 0) {}
 
 DriverMotion drive_motion(const DriveOptions& d, double t) {
   if (!d.speed_rpm.constant()) {  // from t = 0, no ramp: [rpm] to [rad/s]
@@ -432,11 +437,11 @@ void external_contact(const Model& m, const ContactHistory& history, const Wheel
   const NearestPoint nearest =
       brute ? nearest_point_brute(prof, sx, sy)
             : nearest_point_window(prof, m.profile_index, sx, sy,
-                                   ws.hint_in_contact[hp] ? ws.hint[hp] : -1);
+                                   ws.hint_near[hp] ? ws.hint[hp] : -1);
   const double q = m.sleeve_radius[k];
   const double penetration = q - std::sqrt(nearest.distance2);  // computed once, here
   ws.hint[hp] = nearest.index;
-  ws.hint_in_contact[hp] = penetration > 0.0;
+  ws.hint_near[hp] = penetration > -kHintGap;
   if (!(penetration > 0.0)) return clear_pair(out, p);
 
   Contact c{m, ws.force, Model::kWheel0 + w, sb, wf.body, sleeve, out.sleeve_force[k]};

@@ -130,7 +130,7 @@ struct Workspace {
   std::vector<double> lambda;         // (constraints)
   std::vector<double> residual;       // (constraints)
   std::vector<int> hint;              // (external pairs) last nearest profile index
-  std::vector<char> hint_in_contact;  // (external pairs) the hint was a contact
+  std::vector<char> hint_near;        // (external pairs) the hint was a contact or near one
 };
 
 // Driver angle, speed and acceleration at t (MODEL.md §5: STEP in speed, or linear; or a

@@ -300,7 +300,8 @@ TEST(DeepestPoint, PseudoAngleIsMonotone) {
 }
 
 // Sleeve centres near the path of a touching sleeve, all around the wheel, some inside the
-// profile by up to 20 um (micrometre penetrations are the gearbox's), some outside: the
+// profile by up to 20 um (micrometre penetrations are the gearbox's), some outside by up to
+// 50 um (engine/model.cpp's kHintGap: evaluate() starts from the last point that near): the
 // window search finds brute force's point from the table and from a stale hint.
 void expect_window_equals_brute(const ProfileOptions& options) {
   const WheelProfile profile = build_profile(GearboxOptions{}, options, 1.0);
