@@ -60,11 +60,28 @@ Tableau dormand_prince() {
 // y_out = y + h sum_j w_j k_j over the non-zero weights, in stage order. The FSAL stage's
 // argument and the new solution both come from here with the same weights, so they are
 // the same bits.
+// One pass over the vectors, each element summed as y_i + c_0 k_0i + c_1 k_1i + ... from
+// the left (the bits of one Eigen `+=` per stage, without a pass per stage).
 void combine(const Eigen::VectorXd& y, double h, std::span<const double> w,
              const std::array<Eigen::VectorXd, Tableau::kMaxStages>& k, Eigen::VectorXd& out) {
-  out = y;
+  double c[Tableau::kMaxStages];
+  const double* term[Tableau::kMaxStages];
+  int terms = 0;
   for (size_t j = 0; j < w.size(); ++j)
-    if (w[j] != 0.0) out += (h * w[j]) * k[j];
+    if (w[j] != 0.0) c[terms] = h * w[j], term[terms++] = k[j].data();
+  const Eigen::Index n = y.size();
+  out.resize(n);  // a no-op at the workspace's size
+  const double* y0 = y.data();
+  double* o = out.data();
+  if (terms == 1) {
+    for (Eigen::Index i = 0; i < n; ++i) o[i] = y0[i] + c[0] * term[0][i];
+  } else if (terms == 2) {
+    for (Eigen::Index i = 0; i < n; ++i) o[i] = y0[i] + c[0] * term[0][i] + c[1] * term[1][i];
+  } else {
+    for (Eigen::Index i = 0; i < n; ++i) o[i] = y0[i];
+    for (int j = 0; j < terms; ++j)
+      for (Eigen::Index i = 0; i < n; ++i) o[i] += c[j] * term[j][i];
+  }
 }
 
 }  // namespace
