@@ -582,11 +582,9 @@ void evaluate(const Model& m, const ContactHistory& history, double t, const Eig
   out.torque_out = -moment_out;
   out.power_in = out.torque_in * y[nq + 3 * Model::kInput + 2];
   out.power_out = out.torque_out * -y[nq + 3 * Model::kOutput + 2];
-  double dissipated = 0.0;
-  for (double d : out.dissipation) dissipated += d;
+  double dissipated = 0.0, damping = 0.0;  // two sums in pair order, in one loop
+  for (int p = 0; p < m.pairs(); ++p) dissipated += out.dissipation[p], damping += out.damping[p];
   out.power_dissipated = dissipated;
-  double damping = 0.0;
-  for (double d : out.damping) damping += d;
   out.power_damping = damping;
 }
 

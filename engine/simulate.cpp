@@ -68,12 +68,13 @@ std::string pair_name(const Model& m, int p) {
   return buf;
 }
 
-// Every value finite: an exponent of all ones (inf, NaN) plus one carries into bit 11. In
-// integers and without an early exit, so that the loop over a row vectorises.
+// Every value finite: an exponent of all ones (inf, NaN) plus one carries into the sign
+// bit. In integers and without an early exit, so that the loop over a row vectorises.
 bool all_finite(std::span<const double> values) {
+  constexpr std::uint64_t kExponent = 0x7ffULL << 52, kOne = 1ULL << 52;
   std::uint64_t carry = 0;
-  for (double v : values) carry |= ((std::bit_cast<std::uint64_t>(v) >> 52) & 0x7ff) + 1;
-  return (carry & 0x800) == 0;
+  for (double v : values) carry |= (std::bit_cast<std::uint64_t>(v) & kExponent) + kOne;
+  return (carry >> 63) == 0;
 }
 
 // The first sign of non-convergence in a step's row and state, in MODEL.md §6's order.
