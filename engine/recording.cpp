@@ -6,6 +6,7 @@
 #include "engine/detmath.h"
 #include "engine/model.h"
 #include "engine/simulate.h"
+#include "engine/tableau.h"
 
 namespace cyclo {
 
@@ -122,21 +123,19 @@ void Recorder::step(double t, double h, const Eigen::VectorXd& y,
                     const Evaluation& end) {
   row_[kTime] = t;
   fill_state(y);
-  // Stage averages: torques, powers, forces, dissipated power.
+  // Stage averages: torques, powers, forces, dissipated power, over the stages of non-zero
+  // weight, each value summed in stage order.
+  const Evaluation* stage[Tableau::kMaxStages];
+  double weight[Tableau::kMaxStages];
+  int n = 0;
+  for (size_t i = 0; i < stages.size(); ++i)
+    if (weights[i] != 0.0) stage[n] = stages[i], weight[n++] = weights[i];
   double torque_in = 0.0, torque_out = 0.0, housing = 0.0, power_in = 0.0, power_out = 0.0,
          power_dissipated = 0.0, power_damping = 0.0;
-  const int n_sleeves = m_.sleeves_ext + m_.sleeves_int;
-  for (int k = 0; k < n_sleeves; ++k) row_[force0_ + k] = 0.0;
-  for (int p = 0; p < m_.pairs(); ++p) {
-    row_[pair_column(p, kFn)] = 0.0;
-    row_[pair_column(p, kDissipated)] = 0.0;  // hold the powers until the energies below
-    row_[pair_column(p, kDamping)] = 0.0;
-  }
   double cam[kWheels][3] = {};  // stage averages: x, y, magnitude
-  for (size_t i = 0; i < stages.size(); ++i) {
-    const double b = weights[i];
-    if (b == 0.0) continue;
-    const Evaluation& e = *stages[i];
+  for (int i = 0; i < n; ++i) {
+    const double b = weight[i];
+    const Evaluation& e = *stage[i];
     for (int w = 0; w < kWheels; ++w) {
       cam[w][0] += b * e.cam_force[w].x(), cam[w][1] += b * e.cam_force[w].y();
       cam[w][2] += b * e.cam_force[w].norm();
@@ -148,13 +147,12 @@ void Recorder::step(double t, double h, const Eigen::VectorXd& y,
     power_out += b * e.power_out;
     power_dissipated += b * e.power_dissipated;
     power_damping += b * e.power_damping;
-    for (int k = 0; k < n_sleeves; ++k) row_[force0_ + k] += b * e.sleeve_force[k].norm();
-    for (int p = 0; p < m_.pairs(); ++p) {
-      if (e.force[p] == 0.0 && e.dissipation[p] == 0.0) continue;
-      row_[pair_column(p, kFn)] += b * e.force[p];
-      row_[pair_column(p, kDissipated)] += b * e.dissipation[p];
-      row_[pair_column(p, kDamping)] += b * e.damping[p];
-    }
+  }
+  const int n_sleeves = m_.sleeves_ext + m_.sleeves_int;
+  for (int k = 0; k < n_sleeves; ++k) {
+    double f = 0.0;
+    for (int i = 0; i < n; ++i) f += weight[i] * stage[i]->sleeve_force[k].norm();
+    row_[force0_ + k] = f;
   }
   for (int w = 0; w < kWheels; ++w) cam_force_[w] = {cam[w][0], cam[w][1]};
   row_[kCamForce1] = cam[0][2];
@@ -170,10 +168,19 @@ void Recorder::step(double t, double h, const Eigen::VectorXd& y,
                : row_[kEnergyDissipated] + 0.5 * (row_[kPowerDissipated] + power_dissipated) * h;
   row_[kPowerDissipated] = power_dissipated;
   row_[kPowerDamping] = power_damping;
-  // End-of-step values; a pair's dissipated energies restart when its contact does.
+  // Per pair: the stage-averaged force and powers, then the end-of-step values; a pair's
+  // dissipated energies restart when its contact does.
   for (int p = 0; p < m_.pairs(); ++p) {
+    double fn = 0.0, power = 0.0, damping = 0.0;
+    for (int i = 0; i < n; ++i) {
+      const Evaluation& e = *stage[i];
+      if (e.force[p] == 0.0 && e.dissipation[p] == 0.0) continue;
+      fn += weight[i] * e.force[p];
+      power += weight[i] * e.dissipation[p];
+      damping += weight[i] * e.damping[p];
+    }
     double* c = &row_[pair_column(p, kFn)];
-    const double power = c[kDissipated], damping = c[kDamping];
+    c[kFn] = fn;
     c[kPenetration] = end.penetration[p];
     c[kStiffness] = end.stiffness[p];
     c[kVn] = end.normal_velocity[p];
