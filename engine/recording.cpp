@@ -94,24 +94,6 @@ void Recorder::fill_state(const Eigen::VectorXd& y) {
   row_[kTe] = (row_[kPhiOut] + row_[kPhiIn] / m_.lobes - m_.te_reference) * kArcsec;
 }
 
-void Recorder::fill_maxima() {
-  double pen_ext = 0.0, pen_int = 0.0, force_ext = 0.0, force_int = 0.0, elastic = 0.0;
-  const int n_ext = kWheels * m_.sleeves_ext;
-  for (int p = 0; p < m_.pairs(); ++p) {
-    double& pen = p < n_ext ? pen_ext : pen_int;
-    pen = std::max(pen, row_[pair_column(p, kPenetration)]);
-    elastic += row_[pair_column(p, kElastic)];
-  }
-  for (int k = 0; k < m_.sleeves_ext; ++k) force_ext = std::max(force_ext, row_[force0_ + k]);
-  for (int j = 0; j < m_.sleeves_int; ++j)
-    force_int = std::max(force_int, row_[force0_ + m_.sleeves_ext + j]);
-  row_[kPenetrationExtMax] = pen_ext;
-  row_[kPenetrationIntMax] = pen_int;
-  row_[kForceExtMax] = force_ext;
-  row_[kForceIntMax] = force_int;
-  row_[kEnergyElastic] = elastic;
-}
-
 void Recorder::start(const Eigen::VectorXd& y, const Evaluation& e) {
   const Evaluation* stages[] = {&e};
   const double weights[] = {1.0};
@@ -148,12 +130,18 @@ void Recorder::step(double t, double h, const Eigen::VectorXd& y,
     power_dissipated += b * e.power_dissipated;
     power_damping += b * e.power_damping;
   }
+  // The sleeve forces and their maxima (externals first).
   const int n_sleeves = m_.sleeves_ext + m_.sleeves_int;
+  double force_ext = 0.0, force_int = 0.0;
   for (int k = 0; k < n_sleeves; ++k) {
     double f = 0.0;
     for (int i = 0; i < n; ++i) f += weight[i] * stage[i]->sleeve_force[k].norm();
     row_[force0_ + k] = f;
+    double& largest = k < m_.sleeves_ext ? force_ext : force_int;
+    largest = std::max(largest, f);
   }
+  row_[kForceExtMax] = force_ext;
+  row_[kForceIntMax] = force_int;
   for (int w = 0; w < kWheels; ++w) cam_force_[w] = {cam[w][0], cam[w][1]};
   row_[kCamForce1] = cam[0][2];
   row_[kCamForce2] = cam[1][2];
@@ -169,7 +157,10 @@ void Recorder::step(double t, double h, const Eigen::VectorXd& y,
   row_[kPowerDissipated] = power_dissipated;
   row_[kPowerDamping] = power_damping;
   // Per pair: the stage-averaged force and powers, then the end-of-step values; a pair's
-  // dissipated energies restart when its contact does.
+  // dissipated energies restart when its contact does. With the largest penetrations
+  // (externals, internals) and the elastic energy, summed in pair order.
+  double pen_ext = 0.0, pen_int = 0.0, elastic = 0.0;
+  const int n_ext = kWheels * m_.sleeves_ext;
   for (int p = 0; p < m_.pairs(); ++p) {
     double fn = 0.0, power = 0.0, damping = 0.0;
     for (int i = 0; i < n; ++i) {
@@ -200,8 +191,13 @@ void Recorder::step(double t, double h, const Eigen::VectorXd& y,
     pair_power_[p] = power;
     pair_damping_power_[p] = damping;
     pair_contact_[p] = end.contact[p];
+    double& pen = p < n_ext ? pen_ext : pen_int;
+    pen = std::max(pen, c[kPenetration]);
+    elastic += c[kElastic];
   }
-  fill_maxima();
+  row_[kPenetrationExtMax] = pen_ext;
+  row_[kPenetrationIntMax] = pen_int;
+  row_[kEnergyElastic] = elastic;
 }
 
 }  // namespace cyclo

@@ -78,7 +78,6 @@ class Recorder {
 
  private:
   void fill_state(const Eigen::VectorXd& y);
-  void fill_maxima();
 
   const Model& m_;
   int force0_ = 0, pair0_ = 0;           // first force_ext and first pair column
