@@ -126,7 +126,7 @@ ProfileIndex build_profile_index(const WheelProfile& profile);
 double pseudo_angle(double x, double y);
 
 // The profile point nearest to the sleeve centre by a local descent on d^2 from `hint`
-// (a previous contact index), or from the index table when hint < 0. Returns the same point
+// (the pair's last nearest point), or from the index table when hint < 0. Returns the same point
 // as nearest_point_brute where d^2 has one minimum around the sleeve (the case for a sleeve
 // near its conjugate position; tested over the whole profile). Costs a few distance
 // evaluations, independent of N.
