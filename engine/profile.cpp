@@ -64,11 +64,15 @@ struct Derivatives {
   double dx, dy, ddx, ddy;
 };
 
-// Eqs. 4-7 in double: x(t), x(t +- h) from eq. 1, their central differences.
-Derivatives central_differences(const WheelGeometry& w, double t, double h) {
-  const Point m = eq1_point(w, t - h), c = eq1_point(w, t), p = eq1_point(w, t + h);
+// Eqs. 4-7 in double: x(t), x(t +- h) from eq. 1, their central differences; c is x(t).
+Derivatives central_differences(const WheelGeometry& w, double t, double h, Point c) {
+  const Point m = eq1_point(w, t - h), p = eq1_point(w, t + h);
   return {(p.x - m.x) / (2.0 * h), (p.y - m.y) / (2.0 * h), (p.x - 2.0 * c.x + m.x) / (h * h),
           (p.y - 2.0 * c.y + m.y) / (h * h)};
+}
+
+Derivatives central_differences(const WheelGeometry& w, double t, double h) {
+  return central_differences(w, t, h, eq1_point(w, t));
 }
 
 // Eqs. 1 and 4-7 all in float, as the paper's Fortran with default REAL computes them
@@ -148,26 +152,43 @@ class ArcTable {
     return k * lobe() + in_cell(j, tau, f_t);
   }
 
+  // f at the centres of the table's cells, as bisect() needs them: computed on first use.
+  // Every lobe's bisections run in the first lobe, so at N = 64 000 points each centre
+  // serves about 4 of them (16 384 cells a lobe): the same bits, a quarter of the work.
+  struct CentreCache {
+    std::vector<double> f = std::vector<double>(cells);
+    std::vector<char> known = std::vector<char>(cells);
+  };
+
   // Eqs. 11-15: t where the integral from 0 reaches `target` (< total). The bracket (a, b)
   // starts as the whole lobe holding the target, so that tol alone decides where halving
   // stops. Its first 14 halvings end in the table cell holding the target, found at once
   // by a search of the table when tol asks for more. Eq. 14 reduces to "b = f when the
   // arc at f exceeds the target, else a = f", as the arc at a stays below it.
   template <class F>
-  double bisect(F&& f, double target, double tol) const {
+  double bisect(F&& f, double target, double tol, CentreCache& centres) const {
     const int k = std::min(static_cast<int>(target / lobe()), lobes_ - 1);
     const double rest = target - k * lobe();
     double a = 0, b = period_;
+    int cell = -1;  // the table cell (a, b) is, until the first halving
     if (0.5 * dt_ >= tol) {
       const auto above = std::upper_bound(cum_.begin(), cum_.end() - 1, rest);
-      const int j = std::max(static_cast<int>(above - cum_.begin()) - 1, 0);  // rest >= -0
-      a = j * dt_, b = (j + 1) * dt_;
+      cell = std::max(static_cast<int>(above - cum_.begin()) - 1, 0);  // rest >= -0
+      a = cell * dt_, b = (cell + 1) * dt_;
     }
     while (0.5 * (b - a) >= tol) {
       const double mid = 0.5 * (a + b);
       if (mid == a || mid == b) break;  // a and b adjacent doubles: no finer t exists
       const int j = std::clamp(static_cast<int>(mid / dt_), 0, cells - 1);
-      (in_cell(j, mid, f(mid)) > rest ? b : a) = mid;
+      double f_mid;
+      if (cell >= 0) {
+        if (!centres.known[cell]) centres.f[cell] = f(mid), centres.known[cell] = 1;
+        f_mid = centres.f[cell];
+        cell = -1;
+      } else {
+        f_mid = f(mid);
+      }
+      (in_cell(j, mid, f_mid) > rest ? b : a) = mid;
     }
     return k * period_ + 0.5 * (a + b);
   }
@@ -189,7 +210,8 @@ class ArcTable {
 template <class F>
 std::vector<double> equal_increments(const ArcTable& table, F&& f, int n, double tol) {
   std::vector<double> t(n, 0.0);
-  for (int i = 1; i < n; ++i) t[i] = table.bisect(f, i * table.total() / n, tol);
+  ArcTable::CentreCache centres;
+  for (int i = 1; i < n; ++i) t[i] = table.bisect(f, i * table.total() / n, tol, centres);
   return t;
 }
 
@@ -244,8 +266,14 @@ double method_radius(const WheelProfile& out, const ProfileOptions& p, int i) {
   switch (p.curvature) {
     case CurvatureMethod::analytic:
       return out.R_exact[i];
-    case CurvatureMethod::fd:
-      return curvature_radius_fd(out.geometry, out.t[i], p.fd_step, p.fd_precision);
+    case CurvatureMethod::fd: {
+      if (p.fd_precision == Precision::single)
+        return curvature_radius_fd(out.geometry, out.t[i], p.fd_step, p.fd_precision);
+      // x(t_i) is eq. 1's point, computed already (the same bits).
+      const Derivatives d =
+          central_differences(out.geometry, out.t[i], p.fd_step, {out.x[i], out.y[i]});
+      return curvature_radius(d.dx, d.dy, d.ddx, d.ddy);
+    }
     case CurvatureMethod::circle3: {
       const int prev = (i + n - 1) % n, next = (i + 1) % n;
       return curvature_radius_circle3(out.x[prev], out.y[prev], out.x[i], out.y[i], out.x[next],

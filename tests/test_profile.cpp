@@ -366,6 +366,29 @@ TEST(Discretization, ExtremeBisectionTolerancesFinishWithDistinctPoints) {
   }
 }
 
+// Point i of N and point 8i of 8N aim at the same arc (i L/N and 8i L/8N are the same
+// double): they are the same t, whatever the points before them. The bisections of N =
+// 64 000 reuse the integrand at most cells' centres (computed once, by whichever point
+// first needs it), those of 8000 at few. (A wrong reuse moves a point only where the arc
+// lies within rounding of a half cell's end, too rare for this test: the reuse was checked
+// bit for bit against the profiles before it, 18 of them, N = 1000 to 64 000.) And the fd
+// radius, whose x(t) is the profile point's, is eq. 3 of eqs. 4-7 at t.
+TEST(Discretization, EqualTargetsGiveEqualPointsAtAnyN) {
+  for (double tol : {1e-5, 1e-7}) {
+    ProfileOptions p = options(Discretization::arc_length, CurvatureMethod::fd, 8000);
+    p.bisection_tol = tol;
+    const WheelProfile coarse = build(p);
+    p.points = 64'000;
+    const WheelProfile fine = build(p);
+    for (int i = 0; i < coarse.size(); ++i)
+      ASSERT_EQ(fine.t[8 * i], coarse.t[i]) << tol << " " << i;
+    for (int i = 0; i < fine.size(); i += 7) {
+      const double R = curvature_radius_fd(fine.geometry, fine.t[i], p.fd_step, Precision::double_);
+      ASSERT_EQ(fine.R[i], bound_radius(R, 1.0)) << i;
+    }
+  }
+}
+
 // Total absolute curvature over the length: the mean |kappa| of the adaptive density.
 double mean_abs_curvature(const WheelGeometry& w) {
   const int n = 1 << 16;
