@@ -296,6 +296,10 @@ ResultsDb::ResultsDb(const std::string& path, Access access, const WriterDefinit
   sql::Connection& db = impl_->db;
   if (access != Access::read_only) {
     if (kind == FileKind::current) check_integrity(db);  // before anything is written
+    // A new file's pages: 16 KiB, not SQLite's 4 KiB (fixed once WAL is on). The views read
+    // every job's wide row; larger pages cut that by about a fifth (README query 2 at 10^6
+    // jobs), and the writer commits a few pages a job, whatever their size.
+    if (kind == FileKind::empty) db.exec("PRAGMA page_size = 16384");
     // WAL: readers never block the writer nor see half a job; NORMAL: a commit survives a
     // crash of the process (only a power cut may lose the last ones), at no fsync per job.
     enable_wal(db);

@@ -114,8 +114,9 @@ TEST_F(Shared, AFullDiskStopsTheRunKeepingEveryStoredJob) {
   Output o;
   long long done = 0;
   // Byte budgets that fall inside the run (what SQLite writes per job is the same for this
-  // build every time: the outcome is deterministic).
-  for (long long budget : {300000LL, 450000LL, 600000LL, 900000LL}) {
+  // build every time: the outcome is deterministic; the new file's schema alone, in 16 KiB
+  // pages, takes about half a megabyte).
+  for (long long budget : {600000LL, 900000LL, 1200000LL, 1600000LL, 2400000LL, 3600000LL}) {
     fs::remove(db), fs::remove(db + "-wal"), fs::remove(db + "-shm");
     o = run_shell(fmt::format("CYCLO_TEST_DISK_FULL_AFTER={} {} run {} --db {} -j 1", budget,
                               CYCLO_EXE, shell_quote(s), shell_quote(db)));

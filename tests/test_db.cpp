@@ -546,13 +546,17 @@ TEST(ResultsDb, ADamagedPageIsFoundBeforeAnythingIsWritten) {
     ResultsDb db(path, Access::create, defs());
     put(db, make_study("s"), make_jobs(200));
   }
+  size_t page = 0;
   {
     sql::Connection c(path, sql::Open::read_write);
     c.exec("PRAGMA wal_checkpoint(TRUNCATE); PRAGMA journal_mode = DELETE");
+    auto q = c.prepare("PRAGMA page_size");
+    q.step();
+    page = static_cast<size_t>(q.integer(0));
   }
   // Overwrite the header of a page in the middle (a b-tree page of the study's rows).
   std::string bytes = file_bytes(path);
-  const size_t page = 4096, middle = bytes.size() / page / 2;
+  const size_t middle = bytes.size() / page / 2;
   ASSERT_GT(middle, 2u);
   for (size_t i = middle * page; i < middle * page + 64; ++i) bytes[i] = '\x5a';
   std::ofstream(path, std::ios::binary) << bytes;
