@@ -27,6 +27,9 @@ namespace cyclo {
 
 namespace {
 
+// The smallest batch next(n, out) makes on two threads; next(Job&) makes batches of it.
+constexpr size_t kAhead = 1024;
+
 Origin at(const YAML::Node& n, const std::string& file) { return origin_of(n, file); }
 
 // Sizes of sweeps that may not fit a long long saturate, so that --max-jobs refuses them.
@@ -1189,10 +1192,12 @@ bool FingerprintSet::insert(std::pair<uint64_t, uint64_t> f) {
 }
 
 bool JobSequence::next(Job& job) {
-  one_.clear();
-  next(1, one_);
-  if (one_.empty()) return false;
-  job = std::move(one_.front());
+  if (taken_ == ahead_.size()) {
+    ahead_.clear(), taken_ = 0;
+    next(kAhead, ahead_);
+    if (ahead_.empty()) return false;
+  }
+  job = std::move(ahead_[taken_++]);
   return true;
 }
 
@@ -1219,7 +1224,7 @@ bool JobSequence::next(size_t n, std::vector<Job>& out) {
     if (made == 0) return false;
     fingerprints.resize(made);
     problems.assign(made, {});
-#pragma omp parallel for schedule(static) num_threads(2) if (made >= 1024)
+#pragma omp parallel for schedule(static) num_threads(2) if (made >= kAhead)
     for (long i = 0; i < static_cast<long>(made); ++i) {
       Job& job = out[first + static_cast<size_t>(i)];
       job.value = study_.base;

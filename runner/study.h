@@ -184,8 +184,10 @@ class JobSequence {
   // Appends the next n unique jobs (fewer at the end) to out, the same as n calls of
   // next(Job&) but made and validated on two threads; false once the sequence is over.
   bool next(size_t n, std::vector<Job>& out);
-  long long repeats() const { return repeats_; }  // jobs skipped as repeats so far
-  long long unique() const { return unique_; }    // jobs given so far
+  // Jobs skipped as repeats so far (next(Job&) makes its jobs a batch ahead: all of them
+  // once the sequence is over), and jobs given so far.
+  long long repeats() const { return repeats_; }
+  long long unique() const { return unique_ - static_cast<long long>(ahead_.size() - taken_); }
   // The case of a job next() gave, from its block and local index (validated then).
   Case job_at(int block, long long local) const;
 
@@ -198,8 +200,9 @@ class JobSequence {
   long long points_ = 0;
   long long repeats_ = 0;
   FingerprintSet seen_;  // of the cases given so far
-  // next()'s workspace, kept between calls (next(Job&) is called once per job).
-  std::vector<Job> one_;
+  // next(Job&) hands out jobs made a batch at a time (on two threads, as next(n, out)).
+  std::vector<Job> ahead_;
+  size_t taken_ = 0;
   std::vector<std::pair<uint64_t, uint64_t>> fingerprints_;
   std::vector<std::vector<CaseProblem>> problems_;
 };
