@@ -1,8 +1,11 @@
 #include "engine/multibody.h"
 
 #include <Eigen/LU>  // Matrix3d::inverse
+#include <bit>
 #include <cassert>
 #include <cmath>
+#include <cstdint>
+#include <limits>
 #include <vector>  // std::erase_if
 #include <stdexcept>
 
@@ -202,6 +205,7 @@ Multibody::Scratch::Scratch(const Multibody& mb)
     : jacobian(mb.rows_.size() * 6, 0.0),
       arm(mb.joints_.size() * 2, Eigen::Vector2d::Zero()),
       rotation(mb.bodies() * 2, 0.0),
+      angle(mb.bodies(), std::numeric_limits<double>::quiet_NaN()),
       pivot(mb.nodes_.size()),
       coupling(mb.nodes_.size()),
       factor(mb.nodes_.size()),
@@ -211,8 +215,15 @@ Multibody::Scratch::Scratch(const Multibody& mb)
   for (size_t ji = 0; ji < mb.joints_.size(); ++ji) mb.joint_jacobian(static_cast<int>(ji), *this);
 }
 
+// An angle the last call saw (bit for bit: sin -0 is -0) keeps its cos and sin: the
+// residual after a step is taken at the state the step's last solve had.
 void Multibody::rotations(const double* q, Scratch& s) const {
-  for (int b : rotating_) dm::sincos(q[3 * b + 2], &s.rotation[2 * b + 1], &s.rotation[2 * b]);
+  for (int b : rotating_) {
+    const double angle = q[3 * b + 2];
+    if (std::bit_cast<std::uint64_t>(angle) == std::bit_cast<std::uint64_t>(s.angle[b])) continue;
+    dm::sincos(angle, &s.rotation[2 * b + 1], &s.rotation[2 * b]);
+    s.angle[b] = angle;
+  }
 }
 
 Eigen::Vector2d Multibody::arm(const Scratch& s, int body, const Eigen::Vector2d& u) const {
@@ -307,8 +318,20 @@ void Multibody::factor(Scratch& s) const {
   // where the constant children's terms are in base_pivot_ already.
   for (int i : varying_)
     if (!pivot_fixed_[i]) s.pivot[i] = base_pivot_[i];
-  for (const Sleeve& sl : sleeves_)
-    if (sl.turning) add_sleeve_mass(sl, s, s.pivot[sl.parent]);
+  // The sleeves of one parent are consecutive: their masses summed in a local, in the same
+  // order (a sum through s.pivot waits on a store at every term).
+  Eigen::Matrix3d sum = Eigen::Matrix3d::Zero();
+  int parent = -1;
+  for (const Sleeve& sl : sleeves_) {
+    if (!sl.turning) continue;
+    if (sl.parent != parent) {
+      if (parent >= 0) s.pivot[parent] = sum;
+      parent = sl.parent;
+      sum = s.pivot[parent];
+    }
+    add_sleeve_mass(sl, s, sum);
+  }
+  if (parent >= 0) s.pivot[parent] = sum;
   for (int i : varying_) {
     if (!pivot_fixed_[i]) {
       const Eigen::Matrix3d inverse = s.pivot[i].inverse();
@@ -353,15 +376,24 @@ void Multibody::substitute(Scratch& s) const {
     return factor_fixed(i) ? fixed_factor_[i] : s.factor[i];
   };
   // A sleeve's rhs (F; gamma) in x[body], x[node]: P gets G^T (F_xy - m gamma).
+  // Summed per parent in a local, in sleeve order, as factor() sums the masses.
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  int parent = -1;
   for (const Sleeve& sl : sleeves_) {
     if (sl.parent < 0) continue;
+    if (sl.parent != parent) {
+      if (parent >= 0) s.x[parent] = sum;
+      parent = sl.parent;
+      sum = s.x[parent];
+    }
     const double m = mass_[3 * sl.body];
     const Eigen::Vector3d& f = s.x[sl.body];
     const Eigen::Vector3d& gamma = s.x[sl.node];
     const double fx = f.x() - m * gamma.x(), fy = f.y() - m * gamma.y();
     const Eigen::Vector2d pp = perp(s.arm[2 * sl.joint + 1]);
-    s.x[sl.parent] += Eigen::Vector3d(fx, fy, pp.x() * fx + pp.y() * fy);
+    sum += Eigen::Vector3d(fx, fy, pp.x() * fx + pp.y() * fy);
   }
+  if (parent >= 0) s.x[parent] = sum;
   for (int i : order_) {  // L y = b
     const int p = nodes_[i].parent;
     if (p >= 0) s.x[p].noalias() -= factor(i).transpose() * s.x[i];

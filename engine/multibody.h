@@ -81,6 +81,7 @@ class Multibody {
     std::vector<double> jacobian;      // (constraints x 2 x 3) entries of D
     std::vector<Eigen::Vector2d> arm;  // (joints x 2) child, parent A u [m]
     std::vector<double> rotation;      // (bodies x 2) cos, sin of rotating bodies
+    std::vector<double> angle;         // (bodies) the angle of rotation, NaN before the first
     // Per node of the elimination, 3 x 3 blocks (joint nodes padded).
     std::vector<Eigen::Matrix3d> pivot;     // D_i, then its inverse
     std::vector<Eigen::Matrix3d> coupling;  // H_(i, parent)
