@@ -35,8 +35,18 @@ cyclo_install_packages() {
 
 # What the build of the sources in the tree would depend on: git HEAD, every change to a
 # tracked file, every untracked (and not ignored) file, and the package list. Empty when the
-# tree is not a git checkout: then every call builds.
+# tree is not a git checkout: then every call builds. A clean tree's state is HEAD and the
+# package list as they are, from one git process (a process costs milliseconds here); a
+# dirty tree's is a hash of HEAD, the diff and the untracked files' contents.
 cyclo_source_state() {
+  local status oid
+  if [ -e "$CYCLO_ROOT/.git" ] &&
+    status=$(git -C "$CYCLO_ROOT" status --porcelain=v2 --branch --untracked-files=all 2>/dev/null) &&
+    [[ $status != [!#]* && $status != *$'\n'[!#]* ]]; then
+    oid=${status#*branch.oid }
+    echo "${oid%%$'\n'*} ${CYCLO_PACKAGES[*]}"
+    return 0
+  fi
   (cd "$CYCLO_ROOT" && git rev-parse --is-inside-work-tree >/dev/null 2>&1 || exit 0
    { git rev-parse HEAD && git diff HEAD --binary &&
      git ls-files --others --exclude-standard -z | xargs -0 -r cat --
@@ -49,7 +59,9 @@ cyclo_source_state() {
 cyclo_build() {
   local preset=$1 state stamp="$CYCLO_ROOT/build/$1/.cyclo-source-state"
   state=$(cyclo_source_state)
-  if [ -n "$state" ] && [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$state" ]; then
+  local saved=""
+  [ -f "$stamp" ] && IFS= read -r saved <"$stamp"
+  if [ -n "$state" ] && [ "$saved" = "$state" ]; then
     return 0
   fi
   cyclo_install_packages "${CYCLO_PACKAGES[@]}" || return 1

@@ -12,7 +12,7 @@ git init -q . && git config user.email t@t && git config user.name t
 printf 'int main() {}\n' > a.cpp && printf '*.db\n' > .gitignore
 git add . && git commit -qm one
 fail() { echo "FAIL: $*"; exit 1; }
-s0=$(cyclo_source_state); [ ${#s0} -eq 40 ] || fail "no state: '$s0'"
+s0=$(cyclo_source_state); [ -n "$s0" ] || fail "no state"
 [ "$(cyclo_source_state)" = "$s0" ] || fail "the state is not stable"
 printf 'x' > results.db
 [ "$(cyclo_source_state)" = "$s0" ] || fail "an ignored file changed the state"
@@ -22,7 +22,9 @@ printf 'int f();\n' > b.cpp; s2=$(cyclo_source_state)
 [ "$s2" != "$s1" ] || fail "a new untracked file did not change the state"
 printf 'int g();\n' > b.cpp
 [ "$(cyclo_source_state)" != "$s2" ] || fail "an edit of an untracked file did not change the state"
-git add . && git commit -qm two; s3=$(cyclo_source_state)
+git add b.cpp && s3a=$(cyclo_source_state)
+[ "$s3a" != "$s2" ] || fail "a staged file did not change the state"
+git commit -qm two; s3=$(cyclo_source_state)
 [ "$s3" != "$s2" ] || fail "a commit did not change the state"
 CYCLO_PACKAGES+=(extra-package)
 [ "$(cyclo_source_state)" != "$s3" ] || fail "the package list did not change the state"
