@@ -1206,6 +1206,7 @@ bool JobSequence::next(Job& job) {
 bool JobSequence::next(size_t n, std::vector<Job>& out) {
   const long long members = study_.members();
   const size_t wanted = out.size() + n;
+  while (taken_ < ahead_.size() && out.size() < wanted) out.push_back(std::move(ahead_[taken_++]));
   std::vector<std::pair<uint64_t, uint64_t>>& fingerprints = fingerprints_;
   std::vector<std::vector<CaseProblem>>& problems = problems_;
   while (out.size() < wanted) {

@@ -182,7 +182,8 @@ class JobSequence {
   explicit JobSequence(const Study& study);
   bool next(Job& job);
   // Appends the next n unique jobs (fewer at the end) to out, the same as n calls of
-  // next(Job&) but made and validated on two threads; false once the sequence is over.
+  // next(Job&) (which makes them a batch of this at a time, ahead): made and validated on
+  // two threads; false once the sequence is over.
   bool next(size_t n, std::vector<Job>& out);
   // Jobs skipped as repeats so far (next(Job&) makes its jobs a batch ahead: all of them
   // once the sequence is over), and jobs given so far.

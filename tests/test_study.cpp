@@ -212,6 +212,27 @@ TEST_F(StudyFile, BatchesGiveTheJobsOneAtATimeGives) {
     }
   }
   EXPECT_EQ(one.back().point, 3999);
+  // One at a time (next(Job&) makes them a batch ahead): the same jobs, unique() counting
+  // those given; then a batch after 1500 of them goes on where they stopped.
+  auto same = [&](const Job& j, size_t i) {
+    return j.index == one[i].index && j.point == one[i].point &&
+           case_fingerprint(j.value) == case_fingerprint(one[i].value);
+  };
+  JobSequence seq(s);
+  Job j;
+  size_t given = 0;
+  while (seq.next(j)) {
+    ASSERT_TRUE(same(j, given)) << given;
+    ASSERT_EQ(seq.unique(), static_cast<long long>(++given));
+  }
+  EXPECT_EQ(given, one.size());
+  EXPECT_EQ(seq.repeats(), one_repeats);
+  JobSequence mixed(s);
+  for (size_t i = 0; i < 1500; ++i) ASSERT_TRUE(mixed.next(j) && same(j, i)) << i;
+  std::vector<Job> rest;
+  mixed.next(one.size(), rest);
+  ASSERT_EQ(rest.size(), one.size() - 1500);
+  for (size_t i = 0; i < rest.size(); ++i) ASSERT_TRUE(same(rest[i], 1500 + i)) << i;
 }
 
 // The repeat check's set, grown from empty far beyond its first table (a study's set is
