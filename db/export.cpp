@@ -83,9 +83,12 @@ std::string export_study(ResultsDb& db, const std::string& study, TableFormat fo
   return format == TableFormat::csv ? to_csv(q) : to_json(q);
 }
 
-std::string export_statistics(ResultsDb& db, const std::string& study, TableFormat format) {
-  auto q = db.connection().prepare(
-      "SELECT * FROM " + sql::quote_identifier(statistics_view_name(study)));
+std::optional<std::string> export_statistics(ResultsDb& db, const std::string& study,
+                                             TableFormat format) {
+  const std::string view = statistics_view_name(study);
+  if (!db.connection().prepare("SELECT 1 FROM sqlite_schema WHERE name = ?").bind(1, view).step())
+    return std::nullopt;
+  auto q = db.connection().prepare("SELECT * FROM " + sql::quote_identifier(view));
   return format == TableFormat::csv ? to_csv(q) : to_json(q);
 }
 

@@ -16,9 +16,10 @@ enum class TableFormat { csv, json };
 
 // The study's view (which must exist), one row per job in index order.
 std::string export_study(ResultsDb& db, const std::string& study, TableFormat format);
-// The statistics view s_<study> of a study with members (which must exist), one row per
-// design point.
-std::string export_statistics(ResultsDb& db, const std::string& study, TableFormat format);
+// The statistics view s_<study> of a study with members, one row per design point;
+// nullopt when the study has no such view (no members).
+std::optional<std::string> export_statistics(ResultsDb& db, const std::string& study,
+                                             TableFormat format);
 // A job's stored time series as CSV (its columns as header); nullopt when it has none,
 // sql::Error when it is damaged (decode_series).
 std::optional<std::string> export_timeseries(ResultsDb& db, const std::string& job);

@@ -8,7 +8,6 @@
 #include "db/export.h"
 #include "db/results.h"
 #include "db/sqlite.h"
-#include "db/statistics_view.h"
 #include "runner/commands.h"
 #include "runner/errors.h"
 #include "runner/job.h"
@@ -36,13 +35,12 @@ std::string study_table(ResultsDb& db, const ExportArgs& a) {
   }
   const TableFormat format = a.format == "json" ? TableFormat::json : TableFormat::csv;
   if (!a.stats) return export_study(db, a.study, format);
-  if (!db.connection().prepare("SELECT 1 FROM sqlite_schema WHERE name = ?")
-           .bind(1, statistics_view_name(a.study))
-           .step())
+  std::optional<std::string> table = export_statistics(db, a.study, format);
+  if (!table)
     throw InputError(fmt::format("{}: study '{}' has no members, so no statistics view (a study "
                                  "has them with ensemble: {{members: M}})",
                                  a.db, a.study));
-  return export_statistics(db, a.study, format);
+  return *table;
 }
 
 std::string series_table(ResultsDb& db, const ExportArgs& a) {
