@@ -306,6 +306,20 @@ TEST_F(EnsembleStudy, ExportStatsWritesTheView) {
   EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 3);
   const auto none = run_cyclo(fmt::format("export --db {} --study nothing --stats", db_));
   EXPECT_EQ(none.code, 2);
+  // A study without members has no statistics view: refused, saying why. (Its one job is
+  // member 0 of mu's first design point, stored in the copy: nothing runs.)
+  const std::string copy = dir_->file("plain.db"), plain = dir_->file("plain.yaml");
+  std::filesystem::copy_file(db_, copy, std::filesystem::copy_options::overwrite_existing);
+  std::ofstream(plain) << "study: plain\ncase: cases/paper.yaml\n"
+                       << "set: {solver.t_end: 0.05, metrics.window: [0.025, 0.05], "
+                          "profile.points: 1000}\n"
+                       << "sweep:\n  - grid: {contact.friction.mu: [0.02]}\n";
+  ASSERT_EQ(run_cyclo(fmt::format("run {} --db {}", plain, copy)).code, 0);
+  const auto bare = run_cyclo(fmt::format("export --db {} --study plain --stats", copy));
+  EXPECT_EQ(bare.code, 2);
+  EXPECT_NE(bare.out.find("study 'plain' has no members, so no statistics view"),
+            std::string::npos)
+      << bare.out;
 }
 
 TEST_F(EnsembleStudy, CompareFindsThePlantedDifference) {
