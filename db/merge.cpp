@@ -20,6 +20,7 @@
 #include <memory>
 #include <optional>
 #include <random>
+#include <set>
 
 #include "db/results.h"
 #include "db/sqlite.h"
@@ -196,6 +197,32 @@ class Merge {
         if (kept.source == i) out().write_job(*sources_[i]->read_job(id));
     for (size_t i = 1; i < sources_.size(); ++i)
       for (const LinkRecord& l : sources_[i]->links()) out().write_link(l);
+    write_boundaries();
+  }
+
+  // A boundary study's design points from every database that has them (the shards of one
+  // run hold disjoint points): of one point, the search that went furthest, which is every
+  // shorter one's continuation (the search is deterministic).
+  void write_boundaries() {
+    std::set<std::string> names;
+    for (size_t i = 1; i < sources_.size(); ++i)
+      for (const std::string& name : sources_[i]->study_names()) names.insert(name);
+    for (const std::string& name : names) {
+      std::optional<ResultsDb::Boundaries> merged;
+      std::map<long long, BoundaryRow> points;
+      for (auto& source : sources_) {
+        auto b = source->read_boundaries(name);
+        if (!b) continue;
+        if (!merged) merged = ResultsDb::Boundaries{b->hidden, {}};
+        for (BoundaryRow& r : b->rows) {
+          auto [it, added] = points.emplace(r.point, r);
+          if (!added && r.evaluations > it->second.evaluations) it->second = std::move(r);
+        }
+      }
+      if (!merged) continue;
+      for (auto& [point, r] : points) merged->rows.push_back(std::move(r));
+      out().write_boundaries(name, *merged);
+    }
   }
 
   void count_jobs() {

@@ -457,6 +457,37 @@ void ResultsDb::put_boundaries(long long study, const std::vector<std::string>& 
   t.commit();
 }
 
+std::optional<ResultsDb::Boundaries> ResultsDb::read_boundaries(const std::string& study) {
+  sql::Connection& db = impl_->db;
+  if (!db.prepare("SELECT 1 FROM sqlite_schema WHERE name = 'boundaries'").step()) return std::nullopt;
+  const auto record = this->study(study);
+  if (!record) return std::nullopt;
+  auto q = db.prepare(
+      "SELECT b.point, b.first_idx, b.low, b.high, b.criterion_low, b.criterion_high, "
+      "b.evaluations, b.outcome, b.note FROM boundaries b JOIN studies s ON s.id = b.study "
+      "WHERE s.name = ? COLLATE BINARY ORDER BY b.point");
+  q.bind(1, study);
+  Boundaries out;
+  auto number = [&](int c) { return q.is_null(c) ? std::nullopt : std::optional(q.real(c)); };
+  auto flag = [&](int c) { return q.is_null(c) ? std::nullopt : std::optional(q.integer(c) != 0); };
+  while (q.step())
+    out.rows.push_back({q.integer(0), q.integer(1), number(2), number(3), flag(4), flag(5),
+                        static_cast<int>(q.integer(6)), q.text(7), q.text(8), false, 0});
+  if (out.rows.empty()) return std::nullopt;
+  // The view shows every swept key but the hidden ones.
+  auto view = db.prepare(fmt::format("SELECT * FROM {} LIMIT 0",
+                                     sql::quote_identifier(boundary_view_name(study))));
+  std::set<std::string> shown;
+  for (int c = 0; c < view.columns(); ++c) shown.insert(view.column_name(c));
+  for (const std::string& k : record->swept)
+    if (!shown.count(parameter_column(k))) out.hidden.push_back(k);
+  return out;
+}
+
+void ResultsDb::write_boundaries(const std::string& study, const Boundaries& b) {
+  put_boundaries(impl_->study_id(study), b.hidden, 0, b.rows);
+}
+
 std::optional<JobState> ResultsDb::job_state(const std::string& id) {
   sql::Statement& q = impl_->state_query();
   q.bind(1, id);

@@ -279,6 +279,15 @@ class ResultsDb {
   void write_job(const JobRecord& record);
   // Links a job at a study's index (both must exist).
   void write_link(const LinkRecord& link);
+  // A boundary study's design points as put_boundaries() stored them (finished false) and
+  // the swept keys its view b_<study> leaves out; nullopt when the study has none.
+  struct Boundaries {
+    std::vector<std::string> hidden;
+    std::vector<BoundaryRow> rows;  // by point
+  };
+  std::optional<Boundaries> read_boundaries(const std::string& study);
+  // Stores them for the study (which must exist) as put_boundaries() does, removing no link.
+  void write_boundaries(const std::string& study, const Boundaries& b);
 
   // ---- reading --------------------------------------------------------------------------
   StatusCounts counts(const std::string& study);

@@ -241,6 +241,29 @@ TEST_F(BoundaryStudy, SameResultsAtOneAndTwoThreadsAndAReplaySimulatesNothing) {
   EXPECT_EQ(rows(db("j1.db"), b), rows(db("j2.db"), b));
 }
 
+TEST_F(BoundaryStudy, MergedShardsHoldTheWholeRunsBoundaries) {
+  // Each shard searches one of the two design points; merged, b_pen is the whole run's,
+  // and running the study on the merged file simulates nothing.
+  ASSERT_EQ(cyclo("run " + study() + " --db " + db("whole.db") + " -j 2").code, 0);
+  for (int i = 0; i < 2; ++i)
+    ASSERT_EQ(cyclo(fmt::format("run {} --db {} --shard {}/2", study(), db(fmt::format("s{}.db", i)), i))
+                  .code,
+              0);
+  EXPECT_EQ(rows(db("s0.db"), "SELECT point FROM b_pen"), std::vector<std::string>{"0"});
+  const test::Output m = cyclo("merge " + db("merged.db") + " " + db("s0.db") + " " + db("s1.db"));
+  ASSERT_EQ(m.code, 0) << m.out;
+  const std::string b = "SELECT * FROM b_pen ORDER BY point";
+  EXPECT_EQ(rows(db("merged.db"), b).size(), 2u);
+  EXPECT_EQ(rows(db("merged.db"), b), rows(db("whole.db"), b));
+  // Merging a shard again, or into a file that holds a point's search already, keeps it.
+  ASSERT_EQ(cyclo("merge " + db("merged.db") + " " + db("s1.db")).code, 0);
+  EXPECT_EQ(rows(db("merged.db"), b), rows(db("whole.db"), b));
+  const test::Output again = cyclo("run " + study() + " --db " + db("merged.db") + " -j 2");
+  EXPECT_EQ(again.code, 0) << again.out;
+  EXPECT_NE(again.out.find("nothing to run"), std::string::npos) << again.out;
+  EXPECT_EQ(rows(db("merged.db"), b), rows(db("whole.db"), b));
+}
+
 // Ctrl-C once `stored` evaluation jobs are stored, then the same run again: it runs only
 // what was not stored, leaves what was stored as it was, and ends with the search of a run
 // that was never interrupted. Longer runs (0.05 s) so that Ctrl-C lands mid-search.
