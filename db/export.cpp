@@ -8,6 +8,7 @@
 
 #include "db/json.h"
 #include "db/results.h"
+#include "db/schema.h"
 #include "db/sqlite.h"
 #include "db/statistics_view.h"
 
@@ -86,8 +87,7 @@ std::string export_study(ResultsDb& db, const std::string& study, TableFormat fo
 std::optional<std::string> export_statistics(ResultsDb& db, const std::string& study,
                                              TableFormat format) {
   const std::string view = statistics_view_name(study);
-  if (!db.connection().prepare("SELECT 1 FROM sqlite_schema WHERE name = ?").bind(1, view).step())
-    return std::nullopt;
+  if (stored_sql(db.connection(), view).empty()) return std::nullopt;
   auto q = db.connection().prepare("SELECT * FROM " + sql::quote_identifier(view));
   return format == TableFormat::csv ? to_csv(q) : to_json(q);
 }

@@ -459,7 +459,7 @@ void ResultsDb::put_boundaries(long long study, const std::vector<std::string>& 
 
 std::optional<ResultsDb::Boundaries> ResultsDb::read_boundaries(const std::string& study) {
   sql::Connection& db = impl_->db;
-  if (!db.prepare("SELECT 1 FROM sqlite_schema WHERE name = 'boundaries'").step()) return std::nullopt;
+  if (stored_sql(db, "boundaries").empty()) return std::nullopt;
   const auto record = this->study(study);
   if (!record) return std::nullopt;
   auto q = db.prepare(

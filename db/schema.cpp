@@ -144,13 +144,6 @@ bool is_empty(sql::Connection& db) {
   return q.integer(0) == 0 && pragma(db, "user_version") == 0;
 }
 
-// The CREATE statement of a table or view, "" when there is none.
-std::string stored_sql(sql::Connection& db, const std::string& name) {
-  auto q = db.prepare("SELECT sql FROM sqlite_schema WHERE name = ?");
-  q.bind(1, name);
-  return q.step() ? q.text(0) : "";
-}
-
 std::string lower(std::string s) {
   for (char& ch : s) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
   return s;
@@ -177,6 +170,12 @@ std::vector<long long> parse_ids(const std::string& json) {
 }
 
 }  // namespace
+
+std::string stored_sql(sql::Connection& db, const std::string& name) {
+  auto q = db.prepare("SELECT sql FROM sqlite_schema WHERE name = ?");
+  q.bind(1, name);
+  return q.step() ? q.text(0) : "";
+}
 
 std::string host_of_this_process() {
   char buf[256] = {};

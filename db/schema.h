@@ -31,6 +31,8 @@ void enable_wal(sql::Connection& db);
 // A consistent copy of `from` into `to` (SQLite's online backup).
 void copy_database(sql::Connection& from, sql::Connection& to);
 std::string host_of_this_process();
+// The CREATE statement of a table or view, "" when there is none.
+std::string stored_sql(sql::Connection& db, const std::string& name);
 
 class Schema {
  public:

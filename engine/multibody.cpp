@@ -147,6 +147,15 @@ Multibody::Multibody(std::vector<BodyInertia> bodies, std::vector<Joint> joints,
     sleeve[b] = sleeve[node] = 1;
   }
   std::erase_if(order_, [&](int i) { return sleeve[i] != 0; });
+  for (int k = 0; k < static_cast<int>(sleeves_.size()); ++k) {
+    const Sleeve& sl = sleeves_[k];
+    if (sl.parent < 0) continue;
+    if (sleeve_runs_.empty() || sleeve_runs_.back().parent != sl.parent ||
+        sleeve_runs_.back().end != k)
+      sleeve_runs_.push_back({sl.parent, k, k, false});
+    sleeve_runs_.back().end = k + 1;
+    sleeve_runs_.back().turning |= sl.turning;
+  }
   row_slot_.resize(rows_.size());
   for (int i = nb; i < n_nodes; ++i) {
     const std::vector<int>& rows = nodes_[i].rows;
@@ -318,20 +327,13 @@ void Multibody::factor(Scratch& s) const {
   // where the constant children's terms are in base_pivot_ already.
   for (int i : varying_)
     if (!pivot_fixed_[i]) s.pivot[i] = base_pivot_[i];
-  // The sleeves of one parent are consecutive: their masses summed in a local, in the same
-  // order (a sum through s.pivot waits on a store at every term).
-  Eigen::Matrix3d sum = Eigen::Matrix3d::Zero();
-  int parent = -1;
-  for (const Sleeve& sl : sleeves_) {
-    if (!sl.turning) continue;
-    if (sl.parent != parent) {
-      if (parent >= 0) s.pivot[parent] = sum;
-      parent = sl.parent;
-      sum = s.pivot[parent];
-    }
-    add_sleeve_mass(sl, s, sum);
+  for (const SleeveRun& run : sleeve_runs_) {
+    if (!run.turning) continue;  // the others' masses are in base_pivot_
+    Eigen::Matrix3d sum = s.pivot[run.parent];
+    for (int k = run.first; k < run.end; ++k)
+      if (sleeves_[k].turning) add_sleeve_mass(sleeves_[k], s, sum);
+    s.pivot[run.parent] = sum;
   }
-  if (parent >= 0) s.pivot[parent] = sum;
   for (int i : varying_) {
     if (!pivot_fixed_[i]) {
       const Eigen::Matrix3d inverse = s.pivot[i].inverse();
@@ -376,24 +378,19 @@ void Multibody::substitute(Scratch& s) const {
     return factor_fixed(i) ? fixed_factor_[i] : s.factor[i];
   };
   // A sleeve's rhs (F; gamma) in x[body], x[node]: P gets G^T (F_xy - m gamma).
-  // Summed per parent in a local, in sleeve order, as factor() sums the masses.
-  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-  int parent = -1;
-  for (const Sleeve& sl : sleeves_) {
-    if (sl.parent < 0) continue;
-    if (sl.parent != parent) {
-      if (parent >= 0) s.x[parent] = sum;
-      parent = sl.parent;
-      sum = s.x[parent];
+  for (const SleeveRun& run : sleeve_runs_) {
+    Eigen::Vector3d sum = s.x[run.parent];
+    for (int k = run.first; k < run.end; ++k) {
+      const Sleeve& sl = sleeves_[k];
+      const double m = mass_[3 * sl.body];
+      const Eigen::Vector3d& f = s.x[sl.body];
+      const Eigen::Vector3d& gamma = s.x[sl.node];
+      const double fx = f.x() - m * gamma.x(), fy = f.y() - m * gamma.y();
+      const Eigen::Vector2d pp = perp(s.arm[2 * sl.joint + 1]);
+      sum += Eigen::Vector3d(fx, fy, pp.x() * fx + pp.y() * fy);
     }
-    const double m = mass_[3 * sl.body];
-    const Eigen::Vector3d& f = s.x[sl.body];
-    const Eigen::Vector3d& gamma = s.x[sl.node];
-    const double fx = f.x() - m * gamma.x(), fy = f.y() - m * gamma.y();
-    const Eigen::Vector2d pp = perp(s.arm[2 * sl.joint + 1]);
-    sum += Eigen::Vector3d(fx, fy, pp.x() * fx + pp.y() * fy);
+    s.x[run.parent] = sum;
   }
-  if (parent >= 0) s.x[parent] = sum;
   for (int i : order_) {  // L y = b
     const int p = nodes_[i].parent;
     if (p >= 0) s.x[p].noalias() -= factor(i).transpose() * s.x[i];

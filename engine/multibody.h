@@ -174,6 +174,13 @@ class Multibody {
   std::vector<Eigen::Matrix3d> fixed_factor_;  // (nodes) J_i where pivot and coupling fixed
   std::vector<int> varying_;  // nodes whose pivot or factor varies, in elimination order
   std::vector<Sleeve> sleeves_;  // eliminated in closed form, not in order_
+  // Consecutive sleeves of one parent body: their terms are summed in a local, in sleeve
+  // order (a sum through the scratch would wait on a store at every term).
+  struct SleeveRun {
+    int parent, first, end;  // sleeves_[first, end)
+    bool turning;            // one of them turns with the parent
+  };
+  std::vector<SleeveRun> sleeve_runs_;
   struct Slot {
     int node, k;
   };
